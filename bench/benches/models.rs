@@ -4,49 +4,14 @@
 //! `Controller` (tuned preset, built-in reference), so that every benchmarked
 //! step sees the values it sees in a real run.
 
-use bench::{Specimen, H};
+use bench::{controller, plant, record, Specimen, H};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
-use dob_control::{signal, Controller, ControllerParams, Inputs, Preset, SignalParams};
+use dob_control::{signal, SignalParams};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
-use table_physics::{Plant, PlantConfig};
 
 fn config() -> Criterion {
     Criterion::default().warm_up_time(Duration::from_secs(1)).measurement_time(Duration::from_secs(3)).sample_size(50)
-}
-
-fn plant(s: Specimen) -> Plant {
-    Plant::new(&PlantConfig { specimen: s.physics(), ..PlantConfig::default() }, 0.0).expect("valid plant")
-}
-
-fn controller() -> Controller {
-    Controller::new(&ControllerParams::from_preset(Preset::Tuned)).expect("valid controller")
-}
-
-/// The valve commands and the controller inputs of a 40 s closed loop.
-struct Recording {
-    commands: Vec<f64>,
-    inputs: Vec<Inputs>,
-}
-
-fn record(s: Specimen, dob: bool) -> Recording {
-    let reference = signal::generate(&SignalParams::default()).expect("default signal");
-    let (mut p, mut c) = (plant(s), controller());
-    let mut rec = Recording { commands: Vec::with_capacity(reference.len()), inputs: Vec::with_capacity(reference.len()) };
-    for (k, &a) in reference.iter().enumerate() {
-        let o = p.outputs(0.0);
-        let u = Inputs {
-            acceleration_reference: a,
-            piston_displacement: o.piston_displacement,
-            table_acceleration: o.table_acceleration_sensor,
-            cylinder_pressure: o.cylinder_pressure,
-        };
-        let v = c.step(&u, dob).valve_command;
-        p.step(k as f64 * H, H, v, 0.0);
-        rec.commands.push(v);
-        rec.inputs.push(u);
-    }
-    rec
 }
 
 /// Times `iters` calls of `f(k)`, k running through a recording of `len`

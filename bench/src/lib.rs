@@ -546,3 +546,44 @@ pub fn trace(plant: &Unpacked, controller: &Unpacked, sc: &Scenario, h: f64, ste
     }
     Ok(rows)
 }
+
+/// A plant without FMI (as `Specimen::physics`), at rest at t = 0.
+pub fn plant(s: Specimen) -> table_physics::Plant {
+    let cfg = table_physics::PlantConfig { specimen: s.physics(), ..table_physics::PlantConfig::default() };
+    table_physics::Plant::new(&cfg, 0.0).expect("valid plant")
+}
+
+/// A controller without FMI, tuned preset.
+pub fn controller() -> dob_control::Controller {
+    dob_control::Controller::new(&dob_control::ControllerParams::from_preset(dob_control::Preset::Tuned))
+        .expect("valid controller")
+}
+
+/// The valve commands and the controller inputs of a 40 s closed loop of
+/// [`plant`] and [`controller`] on the built-in reference, so that a
+/// benchmark of one of them alone sees the values of a real run.
+pub struct Recording {
+    pub commands: Vec<f64>,
+    pub inputs: Vec<dob_control::Inputs>,
+}
+
+/// Records the closed loop with specimen `s`, DOB on or off.
+pub fn record(s: Specimen, dob: bool) -> Recording {
+    let reference = dob_control::signal::generate(&dob_control::SignalParams::default()).expect("default signal");
+    let (mut p, mut c) = (plant(s), controller());
+    let mut rec = Recording { commands: Vec::with_capacity(reference.len()), inputs: Vec::with_capacity(reference.len()) };
+    for (k, &a) in reference.iter().enumerate() {
+        let o = p.outputs(0.0);
+        let u = dob_control::Inputs {
+            acceleration_reference: a,
+            piston_displacement: o.piston_displacement,
+            table_acceleration: o.table_acceleration_sensor,
+            cylinder_pressure: o.cylinder_pressure,
+        };
+        let v = c.step(&u, dob).valve_command;
+        p.step(k as f64 * H, H, v, 0.0);
+        rec.commands.push(v);
+        rec.inputs.push(u);
+    }
+    rec
+}

@@ -1150,7 +1150,9 @@ fn corrupt_serialized_states_are_refused() {
         // Wrong format version (the shell's documented layout, fmustate.rs: magic
         // b"FMI2SHST", then the version as u32 LE), with a valid checksum, so that
         // the version is what is refused.
-        for v in [0u32, 2, 99, u32::MAX] {
+        // The current version is 2 (1 is the layout before the plant carried
+        // its damage values).
+        for v in [0u32, 1, 3, 99, u32::MAX] {
             let mut bad = bytes.clone();
             bad[8..12].copy_from_slice(&v.to_le_bytes());
             let body = bad.len() - 4;

@@ -12,7 +12,7 @@ use std::sync::Mutex;
 
 const MAGIC: &[u8; 8] = b"FMI2SHST";
 /// Bump when [`Snapshot`] or a model's saved fields change meaning.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// Addresses of the live FMU-state handles of this library. fmi2SetFMUstate and
 /// fmi2FreeFMUstate look a pointer up here before touching it, so that a stale or

@@ -129,7 +129,8 @@ impl BoucWen {
     pub fn tangent_stiffness(&self, k: f64, d: f64, v: f64, w: f64) -> f64 {
         let z = self.z(d, w);
         let sign = if v * z >= 0.0 { 1.0 } else { -1.0 };
-        k * (self.alpha + (1.0 - self.alpha) * (1.0 - (self.beta * sign + self.gamma) * z.abs().powf(self.n)))
+        let zn = self.power(z.abs()).0;
+        k * (self.alpha + (1.0 - self.alpha) * (1.0 - (self.beta * sign + self.gamma) * zn))
     }
 
     /// s^n on the branch s = sgn·z ≥ 0, continued smoothly to s < 0 (only
@@ -138,7 +139,11 @@ impl BoucWen {
     /// (s^n, d(s^n)/ds).
     fn power(&self, s: f64) -> (f64, f64) {
         let n = self.n;
-        if n == n.round() && n <= 64.0 {
+        if n == 1.0 {
+            (s, 1.0)
+        } else if n == 2.0 {
+            (s * s, 2.0 * s)
+        } else if n == n.round() && n <= 64.0 {
             let k = n as i32;
             (s.powi(k), n * s.powi(k - 1))
         } else {
@@ -150,12 +155,14 @@ impl BoucWen {
     /// On the branch where sgn(δ̇) = `sv` and sgn(z) = `sz` (±1): (ẇ, ẅ, z, ż)
     /// for kinematics `k` and state `w`. ẅ needs δ̈ (`k.a`).
     pub(crate) fn rates(&self, k: Kin, w: f64, sv: f64, sz: f64) -> (f64, f64, f64, f64) {
-        let u_y = self.yield_displacement;
-        let z = (k.d + w) / u_y;
+        // The reciprocal does not depend on the state, so it is off the
+        // critical path of the integrators' iterations; the divisions were on it.
+        let inv_uy = 1.0 / self.yield_displacement;
+        let z = (k.d + w) * inv_uy;
         let c = self.beta * sv * sz + self.gamma;
         let (p, dp) = self.power(sz * z);
         let wd = -c * k.v * p;
-        let zd = (k.v + wd) / u_y;
+        let zd = (k.v + wd) * inv_uy;
         let wdd = -c * (k.a * p + k.v * dp * sz * zd);
         (wd, wdd, z, zd)
     }

@@ -69,6 +69,24 @@ impl EnergyDamage {
         (-self.damage_max * x.exp_m1(), self.damage_max * x.exp() / self.energy_ref)
     }
 
+    /// d(E) and dd/dE from their values `d0`, `dd0` at a nearby E0, without
+    /// exponentials when |E − E0| ≤ 2⁻¹⁴ E_ref (every iterate of a sub-step:
+    /// E changes by about 5e-6 E_ref there):
+    /// d(E) = d0 + (d_max − d0) m and dd/dE = dd0 (1 − m), m = 1 − e^(−(E−E0)/E_ref),
+    /// with m from its Taylor series to u⁴ (remainder u⁵/120, below 2⁻⁶² of m).
+    pub(crate) fn damage_near(&self, e0: f64, d0: f64, dd0: f64, e: f64) -> (f64, f64) {
+        let u = (e - e0) * (1.0 / self.energy_ref);
+        let m = if u.abs() <= 1.0 / 16384.0 {
+            // 1 − e^(−u) = u − u²/2 + u³/6 − u⁴/24 + …, grouped (Estrin) as
+            // u ((1 − u/2) + u² (1/6 − u/24)) to halve the chain of
+            // dependent operations that the integrator's iteration waits on.
+            u * ((1.0 - 0.5 * u) + (u * u) * (1.0 / 6.0 - u * (1.0 / 24.0)))
+        } else {
+            -(-u).exp_m1()
+        };
+        (d0 + (self.damage_max - d0) * m, dd0 * (1.0 - m))
+    }
+
     /// K_b(E) = K_b0 (1 − d(E)) \[N/m\].
     pub fn stiffness(&self, k0: f64, e: f64) -> f64 {
         k0 * (1.0 - self.damage(e).0)

@@ -70,54 +70,17 @@ impl Discretisation {
 
 /// Low mantissa bits dropped from h to find its canonical step: masters that
 /// compute h as a difference of times produce jitter of a few ulps, and all
-/// those steps share one discretisation, computed at the canonical h, with a
-/// first-order correction for the rest (at most 2⁻³¹ h; the neglected
-/// second-order term is below (2⁻³¹·h·|λ|_max)² ≈ 10⁻¹⁸ relative).
-/// The canonical h depends on h alone, never on what the cache held, so a
-/// restored or deserialized plant continues bit for bit.
+/// those steps share one matrix exponential, computed at the canonical h,
+/// with a first-order correction for the rest (at most 2⁻³¹ h; the neglected
+/// second-order term is below (2⁻³¹·h·|λ|_max)² ≈ 10⁻¹⁸ relative; see
+/// [`crate::cache`]). The canonical h depends on h alone, never on what the
+/// cache held, so a restored or deserialized plant continues bit for bit.
 const DROPPED_BITS: u32 = 22;
 
 /// h rounded to the nearest value with its low [`DROPPED_BITS`] mantissa bits clear.
 pub(crate) fn canonical(h: f64) -> f64 {
     let half = 1u64 << (DROPPED_BITS - 1);
     f64::from_bits(((h.to_bits() + half) >> DROPPED_BITS) << DROPPED_BITS)
-}
-
-/// Number of cached step sizes.
-const SLOTS: usize = 4;
-
-/// A few recent discretisations, least recently used replaced first.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Cache {
-    slots: [Option<Discretisation>; SLOTS],
-    used: [u64; SLOTS],
-    clock: u64,
-    last: usize,
-}
-
-impl Cache {
-    /// The discretisation for the canonical step of `h` (computing it on a
-    /// miss), and the residual `h − h_canonical` to be corrected by the caller.
-    pub fn get(&mut self, m: &LinearModel, h: f64) -> (&Discretisation, f64) {
-        self.clock += 1;
-        let hc = canonical(h);
-        let near = |d: &Option<Discretisation>| d.as_ref().is_some_and(|d| d.h == hc);
-        let idx = if near(&self.slots[self.last]) {
-            self.last
-        } else if let Some(i) = (0..SLOTS).find(|&i| near(&self.slots[i])) {
-            i
-        } else {
-            let i = (0..SLOTS).min_by_key(|&i| self.used[i]).unwrap_or(0);
-            self.slots[i] = Some(Discretisation::new(m, hc));
-            i
-        };
-        self.used[idx] = self.clock;
-        self.last = idx;
-        match &self.slots[idx] {
-            Some(d) => (d, h - d.h),
-            None => unreachable!("slot filled above"),
-        }
-    }
 }
 
 /// Balances `m` by a diagonal similarity of powers of two (Parlett-Reinsch, as
@@ -179,3 +142,4 @@ fn expm(m: &SMatrix<f64, NA, NA>) -> SMatrix<f64, NA, NA> {
     }
     e
 }
+

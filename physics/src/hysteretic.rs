@@ -66,11 +66,15 @@ pub(crate) struct ElementState {
     pub e: f64,
     /// The branch: sgn(δ̇) ≥ 0 and sgn(z) ≥ 0 (Bouc–Wen only).
     pub up: [bool; 2],
+    /// Energy damage: d(e) and d'(e), carried from piece to piece (updated
+    /// without exponentials, see [`Local`]), so that a step does not wait on
+    /// an exponential before it can start; `None` until the first piece.
+    pub damage: Option<[f64; 2]>,
 }
 
 impl Default for ElementState {
     fn default() -> Self {
-        ElementState { e: 0.0, up: [true, true] }
+        ElementState { e: 0.0, up: [true, true], damage: None }
     }
 }
 
@@ -92,6 +96,8 @@ pub(crate) struct Eval {
     pub f: f64,
     /// Ḟ.
     pub fd: f64,
+    /// F̈ (for the predictor only).
+    pub fdd: f64,
     /// ė.
     pub rate: f64,
     /// ë.
@@ -100,6 +106,24 @@ pub(crate) struct Eval {
     pub s: [f64; 2],
     /// Their time derivatives (δ̈, ż).
     pub sd: [f64; 2],
+}
+
+/// What the evaluations of one piece share, fixed at its start state e0:
+/// for energy damage d(e0) and d'(e0), from which d(e) near e0 follows
+/// without exponentials ([`EnergyDamage::damage_near`]).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Anchor {
+    e0: f64,
+    d0: f64,
+    dd0: f64,
+}
+
+/// What a law needs of its state e beyond e itself: for energy damage d(e)
+/// and d'(e). Computed once per iterate and shared by force and rates.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub(crate) struct Local {
+    d: f64,
+    dd: f64,
 }
 
 /// +1 for `true`, −1 for `false`.
@@ -112,31 +136,72 @@ fn sign(up: bool) -> f64 {
 }
 
 impl Law {
-    /// The force F(δ, e).
-    pub fn force(&self, d: f64, e: f64) -> f64 {
-        match *self {
-            Law::Inactive => 0.0,
-            Law::BoucWen { kappa, .. } => kappa * e,
-            Law::Damage { k0, law, .. } => -k0 * law.damage(e).0 * d,
+    /// The anchor of a piece that starts in element state `el`.
+    pub fn anchor(&self, el: &ElementState) -> Anchor {
+        let e0 = el.e;
+        match (*self, el.damage) {
+            (Law::Damage { .. }, Some([d0, dd0])) => Anchor { e0, d0, dd0 },
+            (Law::Damage { law, .. }, None) => {
+                let (d0, dd0) = law.damage(e0);
+                Anchor { e0, d0, dd0 }
+            }
+            _ => Anchor { e0, ..Anchor::default() },
         }
     }
 
-    /// Everything at kinematics `k`, state `e`, on branch `up`.
-    pub fn eval(&self, k: Kin, e: f64, up: [bool; 2]) -> Eval {
+    /// What [`ElementState::damage`] carries for state `e` in a piece
+    /// anchored at `a`.
+    fn carried(&self, a: &Anchor, e: f64) -> Option<[f64; 2]> {
+        match self {
+            Law::Damage { .. } => {
+                let l = self.local(a, e);
+                Some([l.d, l.dd])
+            }
+            _ => None,
+        }
+    }
+
+    /// [`Local`] at state `e` in a piece anchored at `a`.
+    pub fn local(&self, a: &Anchor, e: f64) -> Local {
+        match *self {
+            Law::Damage { law, .. } => {
+                let (d, dd) = law.damage_near(a.e0, a.d0, a.dd0, e);
+                Local { d, dd }
+            }
+            _ => Local::default(),
+        }
+    }
+
+    /// The force F(δ, e), with `l` = [`Law::local`] at e.
+    pub fn force_at(&self, l: &Local, d: f64, e: f64) -> f64 {
+        match *self {
+            Law::Inactive => 0.0,
+            Law::BoucWen { kappa, .. } => kappa * e,
+            Law::Damage { k0, .. } => -k0 * l.d * d,
+        }
+    }
+
+    /// Everything at kinematics `k`, state `e`, on branch `up`, with `l` =
+    /// [`Law::local`] at e.
+    pub fn eval(&self, l: &Local, k: Kin, e: f64, up: [bool; 2]) -> Eval {
         match *self {
             Law::Inactive => Eval::default(),
             Law::BoucWen { kappa, law } => {
                 let (wd, wdd, z, zd) = law.rates(k, e, sign(up[0]), sign(up[1]));
-                Eval { f: kappa * e, fd: kappa * wd, rate: wd, rate2: wdd, s: [k.v, z], sd: [k.a, zd] }
+                Eval { f: kappa * e, fd: kappa * wd, fdd: kappa * wdd, rate: wd, rate2: wdd, s: [k.v, z], sd: [k.a, zd] }
             }
             Law::Damage { k0, c, law } => {
-                let (d, dd) = law.damage(e);
+                let (d, dd) = (l.d, l.dd);
                 let rate = c * k.v * k.v;
+                let rate2 = 2.0 * c * k.v * k.a;
+                // d'' = −d'/E_ref.
+                let d2 = -dd / law.energy_ref;
                 Eval {
                     f: -k0 * d * k.d,
                     fd: -k0 * (dd * rate * k.d + d * k.v),
+                    fdd: -k0 * ((d2 * rate * rate + dd * rate2) * k.d + 2.0 * dd * rate * k.v + d * k.a),
                     rate,
-                    rate2: 2.0 * c * k.v * k.a,
+                    rate2,
                     ..Eval::default()
                 }
             }
@@ -202,56 +267,79 @@ struct Solved<const NH: usize> {
 fn start<const NH: usize, S: System<NH>>(
     sys: &S,
     laws: &[Law; NH],
+    anchors: &[Anchor; NH],
     x: &S::State,
     el: &[ElementState; NH],
 ) -> [Eval; NH] {
     let mut k = sys.deformation(x);
-    let f: [f64; NH] = from_fn(|j| laws[j].force(k[j].d, el[j].e));
+    let l: [Local; NH] = from_fn(|j| laws[j].local(&anchors[j], el[j].e));
+    let f: [f64; NH] = from_fn(|j| laws[j].force_at(&l[j], k[j].d, el[j].e));
     let a = sys.acceleration(x, &f);
     from_fn(|j| {
         k[j].a = a[j];
-        laws[j].eval(k[j], el[j].e, el[j].up)
+        laws[j].eval(&l[j], k[j], el[j].e, el[j].up)
     })
 }
 
 /// The fixed-point iteration for the end values of a piece of length `len`.
 fn solve<const NH: usize, P: Piece<NH>>(
     laws: &[Law; NH],
+    anchors: &[Anchor; NH],
     piece: &P,
     len: f64,
     el: &[ElementState; NH],
     ev0: &[Eval; NH],
 ) -> Solved<NH> {
-    // Explicit Taylor predictor.
-    let mut e: [f64; NH] = from_fn(|j| el[j].e + len * ev0[j].rate);
-    let mut f: [f64; NH] = from_fn(|j| ev0[j].f + len * ev0[j].fd);
-    let mut fd: [f64; NH] = from_fn(|j| ev0[j].fd);
+    // Explicit Taylor predictor, second order.
+    let half_sq = 0.5 * len * len;
+    let mut e: [f64; NH] = from_fn(|j| el[j].e + len * ev0[j].rate + half_sq * ev0[j].rate2);
+    let mut f: [f64; NH] = from_fn(|j| ev0[j].f + len * ev0[j].fd + half_sq * ev0[j].fdd);
+    let mut fd: [f64; NH] = from_fn(|j| ev0[j].fd + len * ev0[j].fdd);
+    let mut l: [Local; NH] = from_fn(|j| laws[j].local(&anchors[j], e[j]));
+    // 1/(TOL × scale) of each element's e and F, fixed for the piece so that
+    // the convergence test needs no division inside the iteration.
+    let unit = |x: [f64; 3]| 1.0 / (TOL * x[0].abs().max(x[1].abs()).max(x[2].abs()));
+    let inv_e: [f64; NH] = from_fn(|j| unit([el[j].e, e[j], len * ev0[j].rate]));
+    let inv_f: [f64; NH] = from_fn(|j| unit([ev0[j].f, f[j], len * ev0[j].fd]));
     let mut ev = *ev0;
+    // Largest change of the last iteration, in units of TOL × scale.
+    let mut last = f64::INFINITY;
     for _ in 0..MAX_ITER {
         let k = piece.end(&f, &fd);
-        ev = from_fn(|j| laws[j].eval(k[j], e[j], el[j].up));
-        let mut done = true;
+        ev = from_fn(|j| laws[j].eval(&l[j], k[j], e[j], el[j].up));
+        let mut change: f64 = 0.0;
         for j in 0..NH {
             let e0 = el[j].e;
             let e_new = laws[j].admissible(
                 e0,
                 e0 + 0.5 * len * (ev0[j].rate + ev[j].rate) + len * len / 12.0 * (ev0[j].rate2 - ev[j].rate2),
             );
-            let f_new = laws[j].force(k[j].d, e_new);
-            let e_scale = e0.abs().max(e_new.abs()).max(len * ev0[j].rate.abs());
-            let f_scale = ev0[j].f.abs().max(f_new.abs()).max(len * ev0[j].fd.abs());
-            if (e_new - e[j]).abs() > TOL * e_scale || (f_new - f[j]).abs() > TOL * f_scale {
-                done = false;
-            }
+            l[j] = laws[j].local(&anchors[j], e_new);
+            let f_new = laws[j].force_at(&l[j], k[j].d, e_new);
+            change = change.max(relative(e_new - e[j], inv_e[j])).max(relative(f_new - f[j], inv_f[j]));
             e[j] = e_new;
             f[j] = f_new;
             fd[j] = ev[j].fd;
         }
-        if done {
+        // Converged when the change, or the error estimate of a contracting
+        // iteration, θ/(1 − θ) × change with θ = change/last (Hairer &
+        // Wanner, Solving ODEs II, §IV.8), is within TOL.
+        if change <= 1.0 || (last.is_finite() && change < 0.5 * last && change * change <= last - change) {
             return Solved { e, f, fd, ev, converged: true };
         }
+        last = change;
     }
     Solved { e, f, fd, ev, converged: false }
+}
+
+/// |`delta`| × `inv`, `inv` = 1/(TOL × scale) (0 for no change, ∞ for a
+/// change of a quantity whose scale is 0).
+fn relative(delta: f64, inv: f64) -> f64 {
+    if delta == 0.0 {
+        0.0
+    } else {
+        delta.abs() * inv
+    }
 }
 
 /// First root in (0, len) of the cubic Hermite interpolant with p(0) = p0 > 0,
@@ -325,7 +413,8 @@ pub(crate) fn advance<const NH: usize, S: System<NH>>(
     let mut events = 0;
     let mut remaining = len;
     'outer: while remaining > 0.0 {
-        let ev0 = start(sys, laws, x, el);
+        let anchors: [Anchor; NH] = from_fn(|j| laws[j].anchor(&el[j]));
+        let ev0 = start(sys, laws, &anchors, x, el);
         let (f0, fd0): ([f64; NH], [f64; NH]) = (from_fn(|j| ev0[j].f), from_fn(|j| ev0[j].fd));
         let mut target = remaining;
         let mut pending: Option<(usize, usize)> = None;
@@ -336,7 +425,7 @@ pub(crate) fn advance<const NH: usize, S: System<NH>>(
             // made for, then extended by the residual to first order (x in
             // `finish`, e below), once.
             let span = target - piece.residual();
-            let sol = solve(laws, &piece, span, el, &ev0);
+            let sol = solve(laws, &anchors, &piece, span, el, &ev0);
             if !sol.converged && halvings < MAX_HALVINGS {
                 halvings += 1;
                 target *= 0.5;
@@ -360,6 +449,7 @@ pub(crate) fn advance<const NH: usize, S: System<NH>>(
                     let dh = piece.residual();
                     for (j, e) in el.iter_mut().enumerate() {
                         e.e = sol.e[j] + dh * sol.ev[j].rate;
+                        e.damage = laws[j].carried(&anchors[j], e.e);
                     }
                     remaining = if target == remaining { 0.0 } else { remaining - target };
                     let at_end = at_end.map(|(_, j, k)| (j, k));

@@ -67,6 +67,7 @@
 //! ```
 
 mod bouc_wen;
+mod cache;
 mod building;
 mod building_step;
 mod damage;
@@ -79,6 +80,7 @@ mod plant_elements;
 mod report;
 mod sensor;
 mod specimen;
+mod taylor;
 
 pub use bouc_wen::{BoucWen, BoucWenSpring, BOUC_WEN_DEFAULT};
 pub use building::{

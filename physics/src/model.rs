@@ -95,6 +95,21 @@ impl LinearModel {
     }
 }
 
+/// M x, summed over the columns in order (as nalgebra does), written out:
+/// fewer instructions than nalgebra's generic product for this size.
+#[inline]
+pub(crate) fn mat_vec(m: &Mat, x: &Vec9) -> Vec9 {
+    let a = m.as_slice();
+    let mut y = [0.0; N];
+    for (j, col) in a.chunks_exact(N).enumerate() {
+        let xj = x[j];
+        for i in 0..N {
+            y[i] += col[i] * xj;
+        }
+    }
+    Vec9::from(y)
+}
+
 /// One oscillatory mode (complex pole pair) or real pole of the plant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Mode {

@@ -1,8 +1,9 @@
 //! The plant: configuration, state, time stepping and outputs.
 
-use crate::discretise::{Cache, Discretisation};
+use crate::cache::Cache;
+use crate::discretise::Discretisation;
 use crate::hysteretic::ElementState;
-use crate::model::{LinearModel, Vec9, E_B, E_J, N, P_M, Q_V, V_B, V_J, V_T, Y_T};
+use crate::model::{mat_vec, LinearModel, Vec9, E_B, E_J, N, P_M, Q_V, V_B, V_J, V_T, Y_T};
 use crate::params::{finite, positive, Limits, PlantParams};
 use crate::report::{Events, Outputs, StepReport, StrokeCrossing};
 use crate::sensor::Accelerometer;
@@ -197,21 +198,21 @@ impl Plant {
         let n_t = p.c_j * x[V_J] + p.k_j * x[E_J];
         let k_b = s.stiffness_at(self.time);
         let e = self.element.e;
-        let d = match s {
+        let d = match *s {
             Specimen::None => 0.0,
             Specimen::External => external_force,
-            Specimen::BoucWen { .. } | Specimen::EnergyDegrading { .. } => {
-                let f = s.law().map_or(0.0, |l| l.force(x[E_B], e));
-                s.damping() * x[V_B] + k_b * x[E_B] + f
+            Specimen::BoucWen { law, .. } => {
+                s.damping() * x[V_B] + k_b * x[E_B] + (1.0 - law.alpha) * k_b * e
             }
+            Specimen::EnergyDegrading { .. } => s.damping() * x[V_B] + k_b * (1.0 - self.damage()) * x[E_B],
             _ => s.damping() * x[V_B] + k_b * x[E_B],
         };
         let (stiffness, hysteresis, energy, damage) = match *s {
             Specimen::BoucWen { k_b, law, .. } => {
                 (law.tangent_stiffness(k_b, x[E_B], x[V_B], e), law.z(x[E_B], e), 0.0, 0.0)
             }
-            Specimen::EnergyDegrading { k_b, damage, .. } => {
-                let dmg = damage.damage(e).0;
+            Specimen::EnergyDegrading { k_b, .. } => {
+                let dmg = self.damage();
                 (k_b * (1.0 - dmg), 0.0, e, dmg)
             }
             _ => (k_b, 0.0, 0.0, 0.0),
@@ -239,6 +240,16 @@ impl Plant {
             specimen_damage: damage,
             coupling_force: n_t,
             valve_flow: x[Q_V] - p.c_al * x[P_M],
+        }
+    }
+
+    /// The damage d(E) of an energy-degrading specimen (0 for the others):
+    /// the value the integrator carries, else from E.
+    fn damage(&self) -> f64 {
+        match (self.cfg.specimen, self.element.damage) {
+            (Specimen::EnergyDegrading { .. }, Some([d, _])) => d,
+            (Specimen::EnergyDegrading { damage, .. }, None) => damage.damage(self.element.e).0,
+            _ => 0.0,
         }
     }
 
@@ -274,19 +285,22 @@ impl Plant {
                 }
             }
         }
+        if n_cuts == 0 {
+            // h itself, not (t + h) − t, which jitters in its last bits with t.
+            return self.integrate_segment(t, h, v, f, rep);
+        }
         let mut a = t;
         for &b in &cuts[..=n_cuts] {
-            self.integrate_segment(a, b, v, f, rep);
+            self.integrate_segment(a, b - a, v, f, rep);
             a = b;
         }
     }
 
-    /// Equal sub-steps over \[a, b\], checking the stroke after each.
-    fn integrate_segment(&mut self, a: f64, b: f64, v: f64, f: f64, rep: &mut StepReport) {
-        let len = b - a;
+    /// Equal sub-steps over \[a, a + len\], checking the stroke after each.
+    fn integrate_segment(&mut self, a: f64, len: f64, v: f64, f: f64, rep: &mut StepReport) {
         // The 1e-9 keeps h = 5 × 0.2 ms (computed as 0.0010000000000000002)
         // at 5 sub-steps instead of 6.
-        let n = ((len / self.max_step) - 1e-9).ceil().max(1.0);
+        let n = if len <= self.max_step { 1.0 } else { ((len / self.max_step) - 1e-9).ceil().max(1.0) };
         let hs = len / n;
         let n = n as u64;
         let model = self
@@ -296,11 +310,22 @@ impl Plant {
         let law = self.cfg.specimen.law();
         for i in 0..n {
             let ta = a + i as f64 * hs;
-            if let Some(law) = &law {
-                crate::plant_elements::substep(model, &mut self.cache, law, &mut self.x, &mut self.element, hs, v);
-            } else {
-                let (d, dh) = self.cache.get(model, hs);
-                substep(model, d, dh, &self.cfg.specimen, &mut self.x, ta, v, f);
+            match (&law, &self.cfg.specimen) {
+                (Some(law), _) => {
+                    crate::plant_elements::substep(model, &mut self.cache, law, &mut self.x, &mut self.element, hs, v);
+                }
+                (None, s @ Specimen::Degrading { .. }) => {
+                    let (c, dh) = self.cache.canonical(model, hs);
+                    degrading_substep(model, &c.d, dh, s, &mut self.x, ta, v);
+                }
+                (None, Specimen::External) => {
+                    let d = self.cache.exact(model, hs);
+                    self.x = mat_vec(&d.phi, &self.x) + d.g_v * v + d.g_f * f;
+                }
+                (None, _) => {
+                    let d = self.cache.exact(model, hs);
+                    self.x = mat_vec(&d.phi, &self.x) + d.g_v * v;
+                }
             }
             let y_p = self.x[Y_T] + self.x[E_J];
             let beyond = y_p.abs() > stroke;
@@ -316,40 +341,22 @@ impl Plant {
     }
 }
 
-/// One exact sub-step of length `d.h + dh` from `ta`.
-#[allow(clippy::too_many_arguments)]
-fn substep(
-    m: &LinearModel,
-    d: &Discretisation,
-    dh: f64,
-    s: &Specimen,
-    x: &mut Vec9,
-    ta: f64,
-    v: f64,
-    f_ext: f64,
-) {
-    let mut x1 = d.phi * *x + d.g_v * v;
-    let mut f_end = f_ext;
-    match s {
-        Specimen::External => x1.axpy(f_ext, &d.g_f, 1.0),
-        Specimen::Degrading { .. } => {
-            let tb = ta + d.h;
-            let inside = s.drifting(ta + 0.5 * d.h);
-            let (k0, k0d) = (s.stiffness_change(ta), s.stiffness_rate(ta, inside));
-            let (k1, k1d) = (s.stiffness_change(tb), s.stiffness_rate(tb, inside));
-            f_end = 0.0;
-            if k0 != 0.0 || k1 != 0.0 || k0d != 0.0 || k1d != 0.0 {
-                f_end = hermite(d, x, &mut x1, [k0, k0d, k1, k1d]);
-            }
-        }
-        Specimen::None | Specimen::Linear { .. } => f_end = 0.0,
-        // Integrated by `plant_elements` instead.
-        Specimen::BoucWen { .. } | Specimen::EnergyDegrading { .. } => f_end = 0.0,
+/// One sub-step of a degrading specimen, of length `d.h + dh` from `ta`:
+/// exact over d.h (the canonical step, at whose end K_b is evaluated), then
+/// extended by dh to first order.
+fn degrading_substep(m: &LinearModel, d: &Discretisation, dh: f64, s: &Specimen, x: &mut Vec9, ta: f64, v: f64) {
+    let mut x1 = mat_vec(&d.phi, x) + d.g_v * v;
+    let tb = ta + d.h;
+    let inside = s.drifting(ta + 0.5 * d.h);
+    let (k0, k0d) = (s.stiffness_change(ta), s.stiffness_rate(ta, inside));
+    let (k1, k1d) = (s.stiffness_change(tb), s.stiffness_rate(tb, inside));
+    let mut f_end = 0.0;
+    if k0 != 0.0 || k1 != 0.0 || k0d != 0.0 || k1d != 0.0 {
+        f_end = hermite(d, x, &mut x1, [k0, k0d, k1, k1d]);
     }
     if dh != 0.0 {
-        // First-order correction for a step that differs from the cached one
-        // by ≤ 1e-9 relative: dx/dh = ẋ at the end of the step.
-        let xdot = m.a * x1 + m.b_v * v + m.b_f * f_end;
+        // dx/dh = ẋ at the end of the step.
+        let xdot = mat_vec(&m.a, &x1) + m.b_v * v + m.b_f * f_end;
         x1.axpy(dh, &xdot, 1.0);
     }
     *x = x1;

@@ -3,16 +3,21 @@
 //! carries the specimen at its initial K_b and C_b; the element's extra force
 //! F enters like D (input vector b_f). [`crate::hysteretic`] does the rest.
 
-use crate::discretise::{Cache, Discretisation};
+use crate::cache::{Cache, Canonical, Projection};
+use crate::discretise::Discretisation;
 use crate::hysteretic::{self, ElementState, Kin, Law, Piece, System};
-use crate::model::{LinearModel, Vec9, E_B, N, V_B};
+use crate::model::{mat_vec, LinearModel, Vec9, E_B, V_B};
+use crate::taylor::Balanced;
 
 /// The plant's linear part over a sub-step, with its held command.
 struct PlantSystem<'a> {
     model: &'a LinearModel,
-    cache: &'a mut Cache,
-    /// The sub-step length, whose discretisation the cache holds.
+    /// The sub-step length, and its canonical and exact discretisations.
     step: f64,
+    canonical: &'a Canonical,
+    exact: &'a Discretisation,
+    residual: f64,
+    balanced: &'a Balanced,
     valve_command: f64,
 }
 
@@ -42,12 +47,9 @@ impl Piece<1> for PlantPiece {
     }
 }
 
-impl PlantSystem<'_> {
-    /// ü = row V_B of A times `x` (the specimen deflection's acceleration
-    /// without the input terms).
-    fn row_a(&self, x: &Vec9) -> f64 {
-        (0..N).map(|i| self.model.a[(V_B, i)] * x[i]).sum()
-    }
+/// (u, u̇, ü) from a projection [δ, δ̇, A_VB·w] and the direct input term of ü.
+fn kin([d, v, a]: [f64; 3], direct: f64) -> Kin {
+    Kin { d, v, a: a + direct }
 }
 
 impl System<1> for PlantSystem<'_> {
@@ -60,49 +62,66 @@ impl System<1> for PlantSystem<'_> {
 
     fn acceleration(&self, x: &Vec9, f: &[f64; 1]) -> [f64; 1] {
         let m = self.model;
-        [self.row_a(x) + m.b_v[V_B] * self.valve_command + m.b_f[V_B] * f[0]]
+        [Projection::of(m, x)[2] + m.b_v[V_B] * self.valve_command + m.b_f[V_B] * f[0]]
     }
 
     fn piece(&mut self, x0: &Vec9, len: f64, f0: &[f64; 1], fd0: &[f64; 1]) -> PlantPiece {
-        // Pieces cut at a sign change have lengths that never recur: they get
-        // their own discretisation, and the cache keeps only the sub-step's.
-        // (Were they cached they would evict it, and a restored plant, whose
-        // cache starts empty, would rebuild it from a step length that
-        // differs in the last bit: no longer bit for bit.)
-        let fresh;
-        let (d, dh) = if len == self.step {
-            self.cache.get(self.model, len)
-        } else {
-            fresh = Discretisation::new(self.model, len);
-            (&fresh, 0.0)
-        };
-        let mut y = d.phi * x0;
-        y.axpy(self.valve_command, &d.g_v, 1.0);
-        y.axpy(f0[0], &d.h00, 1.0);
-        y.axpy(fd0[0], &d.h10, 1.0);
-        let (h01, h11) = (d.h01, d.h11);
         let m = self.model;
+        let v = self.valve_command;
+        let (f0, fd0) = (f0[0], fd0[0]);
+        let (b_v, b_f) = (m.b_v[V_B] * v, m.b_f[V_B]);
+        if len == self.step {
+            // The sub-step: its kinematics from the canonical discretisation
+            // (the elements integrate over h_c and extend by dh, as the
+            // linear part does), its end state from the exact one.
+            let (d, dh) = (self.exact, self.residual);
+            let k = &self.canonical.kin;
+            let phi = k.phi_x(x0);
+            let base: [f64; 3] = std::array::from_fn(|i| phi[i] + k.g_v[i] * v + k.h00[i] * f0 + k.h10[i] * fd0);
+            let mut y = mat_vec(&d.phi, x0) + d.g_v * v;
+            y.axpy(f0, &d.h00, 1.0);
+            y.axpy(fd0, &d.h10, 1.0);
+            return PlantPiece {
+                y,
+                h01: d.h01,
+                h11: d.h11,
+                base: kin(base, b_v),
+                p01: kin(k.h01, b_f),
+                p11: kin(k.h11, 0.0),
+                dh,
+            };
+        }
+        // Pieces cut at a sign change have lengths that never recur: they are
+        // computed on their own (by Taylor series where short enough, see
+        // `taylor`) and not cached. (Were they cached they would evict the
+        // sub-step's entry, and a restored plant, whose cache starts empty,
+        // would rebuild it from a step length that differs in the last bit:
+        // no longer bit for bit.)
+        let (mut y, h00, h10, h01, h11) = match self.balanced.piece(x0, v, len) {
+            Some(p) => (p.y, p.h00, p.h10, p.h01, p.h11),
+            None => {
+                let d = Discretisation::new(m, len);
+                (mat_vec(&d.phi, x0) + d.g_v * v, d.h00, d.h10, d.h01, d.h11)
+            }
+        };
+        y.axpy(f0, &h00, 1.0);
+        y.axpy(fd0, &h10, 1.0);
         PlantPiece {
-            base: Kin { d: y[E_B], v: y[V_B], a: self.row_a(&y) + m.b_v[V_B] * self.valve_command },
-            p01: Kin { d: h01[E_B], v: h01[V_B], a: self.row_a(&h01) + m.b_f[V_B] },
-            p11: Kin { d: h11[E_B], v: h11[V_B], a: self.row_a(&h11) },
+            base: kin(Projection::of(m, &y), b_v),
+            p01: kin(Projection::of(m, &h01), b_f),
+            p11: kin(Projection::of(m, &h11), 0.0),
             y,
             h01,
             h11,
-            dh,
+            dh: 0.0,
         }
     }
 
     fn finish(&self, p: &PlantPiece, f1: &[f64; 1], fd1: &[f64; 1]) -> Vec9 {
+        // The exact discretisation already holds the extension by dh.
         let mut x1 = p.y;
         x1.axpy(f1[0], &p.h01, 1.0);
         x1.axpy(fd1[0], &p.h11, 1.0);
-        if p.dh != 0.0 {
-            // As in `plant::substep`: dx/dh = ẋ at the end of the step.
-            let m = self.model;
-            let xdot = m.a * x1 + m.b_v * self.valve_command + m.b_f * f1[0];
-            x1.axpy(p.dh, &xdot, 1.0);
-        }
         x1
     }
 }
@@ -118,7 +137,8 @@ pub(crate) fn substep(
     h: f64,
     v: f64,
 ) -> usize {
-    let mut sys = PlantSystem { model, cache, step: h, valve_command: v };
+    let (canonical, exact, residual, balanced) = cache.parts(model, h);
+    let mut sys = PlantSystem { model, step: h, canonical, exact, residual, balanced, valve_command: v };
     let mut els = [*el];
     let events = hysteretic::advance(&mut sys, &[*law], x, &mut els, h);
     *el = els[0];

@@ -229,10 +229,11 @@ fn alpha_one_is_the_linear_specimen() {
 
 #[test]
 fn restored_bouc_wen_plant_continues_bit_for_bit() {
-    // 0.2 ms is not a binary fraction, so the sub-step length jitters in its
-    // last bits with t; the cache keys discretisations on a canonical length,
-    // and pieces cut at sign changes get fresh ones, so the restored plant
-    // (empty cache) computes exactly what the original does.
+    // The cache computes its exponentials at a canonical length that depends
+    // on the step alone and derives the step's own weights from them, and
+    // pieces cut at sign changes are computed on their own (Taylor series),
+    // so the restored plant (empty cache) computes exactly what the
+    // original does.
     let h = 2e-4;
     for spec in [SPECIMEN_6_6HZ.into(), specimen(LAW)] {
         let cfg = PlantConfig { specimen: spec, ..Default::default() };

@@ -1,0 +1,47 @@
+//! Runs `Plant::step` alone (no FMI) for profiling the physics, e.g.
+//!
+//! ```text
+//! cargo build --profile profiling -p bench --bin plant_loop
+//! valgrind --tool=callgrind --collect-atstart=no --toggle-collect='*plant_loop*steps*' \
+//!     target/profiling/plant_loop bouc-wen 10
+//! callgrind_annotate callgrind.out.<pid>
+//! ```
+//!
+//! Arguments: specimen (as `closed_loop`), seconds of the test to run
+//! (default 40) and passes (default 1). The valve commands are those of a
+//! recorded closed loop ([`bench::record`], DOB on), so every step sees what
+//! it sees in a real run. Prints the wall time per step of the fastest pass.
+
+use bench::{plant, record, Specimen, H};
+use std::time::{Duration, Instant};
+use table_physics::Plant;
+
+#[inline(never)]
+fn steps(p: &mut Plant, commands: &[f64]) -> f64 {
+    p.reset(0.0);
+    let mut sum = 0.0;
+    for (k, &v) in commands.iter().enumerate() {
+        sum += p.step(k as f64 * H, H, v, 0.0).valve_command_applied;
+    }
+    sum
+}
+
+fn main() -> Result<(), String> {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let usage = || "usage: plant_loop SPECIMEN [SECONDS] [PASSES]".to_string();
+    let specimen = args.first().and_then(|s| Specimen::from_name(s)).ok_or_else(usage)?;
+    let seconds: f64 = args.get(1).map_or(Ok(40.0), |s| s.parse().map_err(|_| usage()))?;
+    let passes: usize = args.get(2).map_or(Ok(1), |s| s.parse().map_err(|_| usage()))?;
+    let rec = record(specimen, true);
+    let n = ((seconds / H) as usize).min(rec.commands.len());
+    let mut p = plant(specimen);
+    let mut best = Duration::MAX;
+    let mut check = 0.0;
+    for _ in 0..passes.max(1) {
+        let began = Instant::now();
+        check = std::hint::black_box(steps(&mut p, &rec.commands[..n]));
+        best = best.min(began.elapsed());
+    }
+    println!("{n} steps, {:.1} ns per step (fastest of {passes} passes; check {check:e})", best.as_nanos() as f64 / n as f64);
+    Ok(())
+}

@@ -1,0 +1,186 @@
+//! The plant's cache of discretisations.
+//!
+//! A step h is served by the matrix exponential of its canonical step h_c
+//! ([`canonical`]), extended to first order by dh = h − h_c:
+//! x(h) = x(h_c) + dh ẋ(h_c). The extension is folded into the weights once
+//! per distinct h (the *exact* entries), from the slopes dx/dh kept with the
+//! canonical entry, so that a step costs one matrix-vector product. Entries
+//! depend on h alone, never on what the cache held before, so a restored
+//! plant (empty cache) continues bit for bit.
+
+use crate::discretise::{canonical, Discretisation};
+use crate::model::{mat_vec, LinearModel, Mat, Vec9, E_B, N, V_B};
+use crate::taylor::Balanced;
+
+/// Step sizes kept, of each kind.
+const SLOTS: usize = 4;
+
+/// d/dh of the end state per unit of each input of a [`Discretisation`]:
+/// ẋ(h) = A x(h) + b_v V + b_f F(h).
+#[derive(Clone, Debug)]
+struct Slope {
+    phi: Mat,
+    g_v: Vec9,
+    g_f: Vec9,
+    h00: Vec9,
+    h10: Vec9,
+    h01: Vec9,
+    h11: Vec9,
+}
+
+/// The specimen deflection's kinematics (δ, δ̇, δ̈) at the end of a step per
+/// unit of each input: rows e_EB, e_VB and row V_B of A applied to the
+/// weights (δ̈ without the direct input terms b_v V + b_f F).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Projection {
+    /// Per unit of each initial state.
+    pub phi: [[f64; N]; 3],
+    pub g_v: [f64; 3],
+    pub h00: [f64; 3],
+    pub h10: [f64; 3],
+    pub h01: [f64; 3],
+    pub h11: [f64; 3],
+}
+
+impl Projection {
+    /// (δ, δ̇, A_VB·w) of a state or weight vector `w`.
+    pub fn of(m: &LinearModel, w: &Vec9) -> [f64; 3] {
+        [w[E_B], w[V_B], (0..N).map(|i| m.a[(V_B, i)] * w[i]).sum()]
+    }
+
+    fn new(m: &LinearModel, d: &Discretisation) -> Projection {
+        let cols: [[f64; 3]; N] = std::array::from_fn(|j| Projection::of(m, &d.phi.column(j).into_owned()));
+        Projection {
+            phi: std::array::from_fn(|k| std::array::from_fn(|j| cols[j][k])),
+            g_v: Projection::of(m, &d.g_v),
+            h00: Projection::of(m, &d.h00),
+            h10: Projection::of(m, &d.h10),
+            h01: Projection::of(m, &d.h01),
+            h11: Projection::of(m, &d.h11),
+        }
+    }
+
+    /// The three rows of the projection of Φ applied to `x`.
+    pub fn phi_x(&self, x: &Vec9) -> [f64; 3] {
+        self.phi.map(|row| (0..N).map(|j| row[j] * x[j]).sum())
+    }
+}
+
+/// The discretisation at a canonical step, with what is derived from it.
+#[derive(Clone, Debug)]
+pub(crate) struct Canonical {
+    pub d: Discretisation,
+    slope: Slope,
+    pub kin: Projection,
+}
+
+impl Canonical {
+    fn new(m: &LinearModel, hc: f64) -> Canonical {
+        let d = Discretisation::new(m, hc);
+        let a = |w: &Vec9| mat_vec(&m.a, w);
+        let slope = Slope {
+            phi: m.a * d.phi,
+            g_v: a(&d.g_v) + m.b_v,
+            g_f: a(&d.g_f) + m.b_f,
+            h00: a(&d.h00),
+            h10: a(&d.h10),
+            h01: a(&d.h01) + m.b_f,
+            h11: a(&d.h11),
+        };
+        let kin = Projection::new(m, &d);
+        Canonical { d, slope, kin }
+    }
+
+    /// The discretisation for h = h_c + `dh`, to first order in dh.
+    fn extended(&self, dh: f64) -> Discretisation {
+        let (d, s) = (&self.d, &self.slope);
+        let ext = |w: &Vec9, sw: &Vec9| w + sw * dh;
+        Discretisation {
+            h: d.h + dh,
+            phi: d.phi + s.phi * dh,
+            g_v: ext(&d.g_v, &s.g_v),
+            g_f: ext(&d.g_f, &s.g_f),
+            h00: ext(&d.h00, &s.h00),
+            h10: ext(&d.h10, &s.h10),
+            h01: ext(&d.h01, &s.h01),
+            h11: ext(&d.h11, &s.h11),
+        }
+    }
+}
+
+/// A few entries keyed by step size, least recently used replaced first.
+#[derive(Clone, Debug)]
+struct Lru<T> {
+    slots: [Option<(f64, T)>; SLOTS],
+    used: [u64; SLOTS],
+    clock: u64,
+    last: usize,
+}
+
+impl<T> Default for Lru<T> {
+    fn default() -> Self {
+        Lru { slots: std::array::from_fn(|_| None), used: [0; SLOTS], clock: 0, last: 0 }
+    }
+}
+
+impl<T> Lru<T> {
+    /// The slot holding `key`, filled by `make` on a miss.
+    fn slot(&mut self, key: f64, make: impl FnOnce() -> T) -> usize {
+        self.clock += 1;
+        let holds = |s: &Option<(f64, T)>| s.as_ref().is_some_and(|(k, _)| *k == key);
+        let i = if holds(&self.slots[self.last]) {
+            self.last
+        } else if let Some(i) = (0..SLOTS).find(|&i| holds(&self.slots[i])) {
+            i
+        } else {
+            let i = (0..SLOTS).min_by_key(|&i| self.used[i]).unwrap_or(0);
+            self.slots[i] = Some((key, make()));
+            i
+        };
+        self.used[i] = self.clock;
+        self.last = i;
+        i
+    }
+
+    fn get(&self, i: usize) -> &T {
+        match &self.slots[i] {
+            Some((_, t)) => t,
+            None => unreachable!("slot filled by `slot`"),
+        }
+    }
+}
+
+/// Canonical and exact discretisations, and the balanced model for short
+/// pieces (see [`crate::taylor`]).
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Cache {
+    canonical: Lru<Canonical>,
+    exact: Lru<Discretisation>,
+    balanced: Option<Balanced>,
+}
+
+impl Cache {
+    /// The entry for the canonical step of `h`, and the residual
+    /// dh = h − h_c that the caller extends by.
+    pub fn canonical(&mut self, m: &LinearModel, h: f64) -> (&Canonical, f64) {
+        let hc = canonical(h);
+        let i = self.canonical.slot(hc, || Canonical::new(m, hc));
+        (self.canonical.get(i), h - hc)
+    }
+
+    /// The discretisation for `h` itself (the canonical one, extended).
+    pub fn exact(&mut self, m: &LinearModel, h: f64) -> &Discretisation {
+        self.parts(m, h).1
+    }
+
+    /// [`Cache::canonical`] and [`Cache::exact`] together, and the balanced
+    /// model of `m` for short pieces.
+    pub fn parts(&mut self, m: &LinearModel, h: f64) -> (&Canonical, &Discretisation, f64, &Balanced) {
+        let hc = canonical(h);
+        let ci = self.canonical.slot(hc, || Canonical::new(m, hc));
+        let c = self.canonical.get(ci);
+        let ei = self.exact.slot(h, || c.extended(h - hc));
+        let b = self.balanced.get_or_insert_with(|| Balanced::new(m));
+        (c, self.exact.get(ei), h - hc, b)
+    }
+}

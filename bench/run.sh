@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Every benchmark in one command (bench/README.md): packages the FMUs, runs
-# criterion (cargo bench -p bench), the fmpy overhead measurement and the
-# runner's `paper` command, then writes the table to target/bench/summary.md.
+# criterion (cargo bench -p bench), the fmpy overhead measurement, the
+# callgrind instruction counts and the runner's `paper` command, then writes
+# the table to target/bench/summary.md.
 # Takes about 5 minutes. Not part of tests/run.sh: speed is measured here only.
 #
 #   bench/run.sh                  # everything
@@ -22,6 +23,9 @@ if [ $# -eq 0 ]; then
     echo "== fmpy overhead (bench/fmpy_overhead.py)"
     [ -x .venv/bin/python ] || tests/setup-python.sh
     .venv/bin/python bench/fmpy_overhead.py
+
+    echo "== Instructions per step (bench/instructions.sh, callgrind)"
+    bench/instructions.sh
 
     echo "== cargo run --release -- paper"
     cargo build --release -p shaketable  # build outside the timing

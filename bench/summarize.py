@@ -3,8 +3,11 @@
 
 Reads criterion's estimates (target/criterion/**/new/estimates.json: the median
 of the per-sample means, in ns per call or per step), the fmpy overhead
-(target/bench/fmpy_overhead.json) and the runner's `paper` timing
-(target/bench/paper_seconds.txt), and writes target/bench/summary.md.
+(target/bench/fmpy_overhead.json), the runner's `paper` timing
+(target/bench/paper_seconds.txt) and the callgrind instruction counts
+(target/bench/instructions.json, from bench/instructions.sh; with
+target/bench/instructions-before.json for a "before" column), and writes
+target/bench/summary.md.
 A criterion baseline saved as `before` (cargo bench -- --save-baseline before)
 adds a "before" column. Standard library only.
 
@@ -99,6 +102,41 @@ def show(ns):
     return f"{ns:.0f} ns"
 
 
+SPECIMENS = [
+    ("none", "bare table"),
+    ("linear-6.6Hz", "6.6 Hz specimen"),
+    ("degrading", "degrading specimen (drifting)"),
+    ("bouc-wen", "Bouc–Wen specimen"),
+    ("energy-degrading", "energy-degrading specimen"),
+    ("external", "external specimen force"),
+]
+
+
+def instruction_table(bench):
+    """The callgrind counts as a second table (empty if not measured)."""
+    path = bench / "instructions.json"
+    if not path.exists():
+        return []
+    now = json.loads(path.read_text())
+    old_path = bench / "instructions-before.json"
+    old = json.loads(old_path.read_text()) if old_path.exists() else {}
+    head = "| Instructions per 0.2 ms step (callgrind, 40 s) | closed loop, DOB on | Plant::step |"
+    rule = "|---|---:|---:|"
+    if old:
+        head += " closed loop before |"
+        rule += "---:|"
+    lines = ["", head, rule]
+    for key, what in SPECIMENS:
+        if key not in now:
+            continue
+        row = f"| {what} | {now[key]['closed_loop']:,} | {now[key]['plant_step']:,} |"
+        if old:
+            before = old.get(key, {}).get("closed_loop")
+            row += f" {before:,} |" if before else " |"
+        lines.append(row)
+    return lines
+
+
 def main():
     target = target_dir()
     est = estimates(target / "criterion")
@@ -138,6 +176,7 @@ def main():
             f"| `cargo run --release -- paper` (every scenario, with figures), wall time | {float(paper.read_text()):.1f} s | a few s |"
             + (" |" if before else "")
         )
+    lines += instruction_table(target / "bench")
     text = "\n".join(lines) + "\n"
     out = target / "bench" / "summary.md"
     out.parent.mkdir(parents=True, exist_ok=True)

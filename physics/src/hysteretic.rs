@@ -164,6 +164,7 @@ impl Law {
     /// [`Local`] at state `e` in a piece anchored at `a`.
     pub fn local(&self, a: &Anchor, e: f64) -> Local {
         match *self {
+            Law::Damage { .. } if e == a.e0 => Local { d: a.d0, dd: a.dd0 },
             Law::Damage { law, .. } => {
                 let (d, dd) = law.damage_near(a.e0, a.d0, a.dd0, e);
                 Local { d, dd }

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Instructions per step, counted by callgrind: a figure that does not depend
+# on the machine's load (the criterion medians of bench/run.sh do). For each
+# specimen, one 40 s closed loop of the packaged FMUs (bench/src/bin/closed_loop.rs,
+# DOB on) and one 40 s run of Plant::step alone (bench/src/bin/plant_loop.rs).
+# Needs valgrind; writes target/bench/instructions.json, which
+# bench/summarize.py adds to the table.
+#
+#   bench/instructions.sh
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+cd "$root"
+command -v valgrind >/dev/null || { echo "bench/instructions.sh: valgrind not found; skipped" >&2; exit 0; }
+target=$(cargo metadata --format-version 1 --no-deps | python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
+cargo build --profile profiling -p bench --bin closed_loop --bin plant_loop
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+steps=200000
+count() { # name, binary, args... -> instructions inside the binary's `steps` function
+    local name=$1 bin=$2
+    shift 2
+    valgrind --tool=callgrind --callgrind-out-file="$work/$name.out" --collect-atstart=no \
+        --toggle-collect="*${bin}*steps*" "$target/profiling/$bin" "$@" >/dev/null 2>&1
+    callgrind_annotate "$work/$name.out" 2>/dev/null | awk '/PROGRAM TOTALS/ {gsub(",", "", $1); print $1}'
+}
+json="{"
+sep=""
+for s in none linear-6.6Hz degrading bouc-wen energy-degrading external; do
+    loop=$(count "loop-$s" closed_loop "$s" dob "$steps")
+    plant=$(count "plant-$s" plant_loop "$s" 40 1)
+    echo "$s: closed loop $((loop / steps)), Plant::step $((plant / steps)) instructions per step"
+    json+="$sep\"$s\": {\"closed_loop\": $((loop / steps)), \"plant_step\": $((plant / steps))}"
+    sep=", "
+done
+json+="}"
+mkdir -p "$target/bench"
+echo "$json" > "$target/bench/instructions.json"
+echo "written $target/bench/instructions.json"

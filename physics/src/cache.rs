@@ -184,3 +184,83 @@ impl Cache {
         (c, self.exact.get(ei), h - hc, b)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn model() -> LinearModel {
+        LinearModel::new(&crate::PlantParams::default(), &crate::SPECIMEN_6_6HZ.specimen())
+    }
+
+    /// Largest relative difference of the weights, each vector against its
+    /// own largest entry (Φ column by column).
+    fn rel(a: &Discretisation, b: &Discretisation) -> f64 {
+        let v = |x: &Vec9, y: &Vec9| (x - y).amax() / y.amax();
+        let cols = (0..N).map(|j| v(&a.phi.column(j).into_owned(), &b.phi.column(j).into_owned()));
+        [(&a.g_v, &b.g_v), (&a.g_f, &b.g_f), (&a.h00, &b.h00), (&a.h10, &b.h10), (&a.h01, &b.h01), (&a.h11, &b.h11)]
+            .iter()
+            .map(|(x, y)| v(x, y))
+            .chain(cols)
+            .fold(0.0, f64::max)
+    }
+
+    /// The exact entry for 0.2 ms, extended from its canonical step by
+    /// dh ≈ 2⁻³¹ h, against the exact composition: the canonical step, then
+    /// dh with the end force held (as the elements' quadrature extends the
+    /// state), each by the exponential: the same to rounding (2e-16; the
+    /// neglected term is (dh |λ|max)²/2 ≈ 1e-19). The state weights Φ, g_v,
+    /// g_f are also those of the exponential of the step itself, to that
+    /// exponential's rounding (5e-14).
+    #[test]
+    fn exact_entry_extends_the_canonical_step() {
+        let m = model();
+        let h = 2e-4;
+        let mut cache = Cache::default();
+        let (c, dh) = cache.canonical(&m, h);
+        let c = c.d.clone();
+        assert!(dh != 0.0 && dh.abs() < h * 2f64.powi(-30), "dh = {dh:e}");
+        let e = cache.exact(&m, h).clone();
+        assert_eq!(e.h, h);
+        let tail = Discretisation::new(&m, dh);
+        let then = |w: &Vec9| mat_vec(&tail.phi, w);
+        let truth = Discretisation {
+            h,
+            phi: tail.phi * c.phi,
+            g_v: then(&c.g_v) + tail.g_v,
+            g_f: then(&c.g_f) + tail.g_f,
+            h00: then(&c.h00),
+            h10: then(&c.h10),
+            h01: then(&c.h01) + tail.g_f,
+            h11: then(&c.h11),
+        };
+        let r = rel(&e, &truth);
+        assert!(r < 1e-14, "relative difference {r:e}");
+        let whole = Discretisation::new(&m, h);
+        let v = |x: &Vec9, y: &Vec9| (x - y).amax() / y.amax();
+        let r = (0..N)
+            .map(|j| v(&e.phi.column(j).into_owned(), &whole.phi.column(j).into_owned()))
+            .fold(v(&e.g_v, &whole.g_v).max(v(&e.g_f, &whole.g_f)), f64::max);
+        assert!(r < 2e-13, "relative difference {r:e}");
+    }
+
+    /// What the cache holds before does not change an entry's bits, so a
+    /// restored plant (whose cache starts empty) continues bit for bit.
+    #[test]
+    fn entries_do_not_depend_on_the_cache_history() {
+        let m = model();
+        let h = 2e-4;
+        let fresh = Cache::default().exact(&m, h).clone();
+        let mut used = Cache::default();
+        // Fill both kinds of slots with other steps, some within the same
+        // canonical step, and evict the first ones.
+        for k in 1..=9 {
+            used.exact(&m, h * (1.0 + k as f64 * 1e-16));
+            used.exact(&m, h * (1.0 + k as f64 * 0.1));
+        }
+        let again = used.exact(&m, h);
+        assert_eq!(again.phi, fresh.phi);
+        assert_eq!((again.g_v, again.g_f), (fresh.g_v, fresh.g_f));
+        assert_eq!((again.h00, again.h10, again.h01, again.h11), (fresh.h00, fresh.h10, fresh.h01, fresh.h11));
+    }
+}

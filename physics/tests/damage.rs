@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{absolute, command, rel_err, sci, Abs};
+use common::{absolute, at_chunk_ends, command, rel_err, sci, Abs};
 use table_physics::{EnergyDamage, Plant, PlantConfig, Specimen, SPECIMEN_6_6HZ, TABLE1};
 
 /// Fast damage: E_ref = 0.5 J is reached within the 0.8 s test.
@@ -20,20 +20,7 @@ const CHUNKS: usize = 80;
 
 /// Our scheme at steps of `h`: (absolute state, E) at chunk ends.
 fn ours(spec: Specimen, h: f64) -> Vec<(Abs, f64)> {
-    let cfg = PlantConfig { specimen: spec, ..Default::default() };
-    let mut pl = Plant::new(&cfg, 0.0).unwrap();
-    pl.set_max_internal_step(h).unwrap();
-    let n = (CHUNK / h).round() as usize;
-    let mut t = 0.0;
-    (0..CHUNKS)
-        .map(|k| {
-            for _ in 0..n {
-                pl.step(t, h, 5.0 * command(k as f64 * CHUNK), 0.0);
-                t += h;
-            }
-            (absolute(&pl), pl.outputs(0.0).specimen_dissipated_energy)
-        })
-        .collect()
+    at_chunk_ends(spec, h, CHUNK, CHUNKS, |pl| (absolute(pl), pl.outputs(0.0).specimen_dissipated_energy))
 }
 
 /// Independent RK4 (5 µs) of eqs (1)-(7) with K_b(E) and Ė = C_b u̇², the

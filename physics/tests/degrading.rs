@@ -2,7 +2,7 @@
 
 mod common;
 
-use common::{absolute, command, rel_err, rk4, sci, Abs};
+use common::{absolute, at_chunk_ends, command, rel_err, rk4, sci, Abs};
 use table_physics::{
     specimen_frequency, Plant, PlantConfig, Specimen, DEGRADING_SCENARIO, SPECIMEN_6_6HZ, TABLE1,
 };
@@ -24,23 +24,7 @@ const CHUNKS: usize = 80;
 
 /// Our scheme with steps (and internal steps) of `h`; state at chunk ends.
 fn ours(spec: Specimen, h: f64) -> Vec<Abs> {
-    let cfg = PlantConfig {
-        specimen: spec,
-        ..Default::default()
-    };
-    let mut pl = Plant::new(&cfg, 0.0).unwrap();
-    pl.set_max_internal_step(h).unwrap();
-    let n = (CHUNK / h).round() as usize;
-    let mut t = 0.0;
-    (0..CHUNKS)
-        .map(|k| {
-            for _ in 0..n {
-                pl.step(t, h, 5.0 * command(k as f64 * CHUNK), 0.0);
-                t += h;
-            }
-            absolute(&pl)
-        })
-        .collect()
+    at_chunk_ends(spec, h, CHUNK, CHUNKS, absolute)
 }
 
 /// Independent RK4 reference with 2000 steps per chunk (h = 5 µs).

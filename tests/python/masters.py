@@ -15,6 +15,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 
 import numpy as np
 import scipy.signal
@@ -74,6 +75,31 @@ def run_runner(exe, fmu_dir, args, out_dir):
     if len(csvs) != 1:
         raise RuntimeError(f"expected one CSV in {out_dir}, found {[c.name for c in csvs]}")
     return read_csv(csvs[0]), r.stdout
+
+
+def cached_runner(fmu_dir, rows, report, prefix):
+    """run(key, args) -> columns of `shaketable run ARGS` (see run_runner), run once
+    per key: the wall time goes to report["runner_wall_s"][key], and the CSV must
+    have `rows` rows. Fails the test (pytest.fail) if the runner is not available."""
+    import pytest
+
+    try:
+        exe = runner_binary()
+    except Exception as e:
+        pytest.fail(f"the Rust runner is not available: {e}", pytrace=False)
+    cache = {}
+
+    def run(key, args):
+        if key not in cache:
+            with tempfile.TemporaryDirectory(prefix=prefix) as d:
+                t0 = time.perf_counter()
+                cols, _ = run_runner(exe, fmu_dir, args, d)
+                report.setdefault("runner_wall_s", {})[key] = time.perf_counter() - t0
+            assert len(cols["time"]) == rows, f"the runner wrote {len(cols['time'])} rows, not {rows}"
+            cache[key] = cols
+        return cache[key]
+
+    return run
 
 
 def read_csv(path):

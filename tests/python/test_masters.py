@@ -48,7 +48,6 @@ Every number measured is written to target/test-reports/masters.json.
 """
 
 import json
-import tempfile
 import time
 
 import numpy as np
@@ -115,24 +114,9 @@ def _worst(cmp):
 @pytest.fixture(scope="module")
 def runner(plant_fmu):
     """runner(master, specimen) -> columns of `shaketable run` (cached per module)."""
-    try:
-        exe = masters.runner_binary()
-    except Exception as e:
-        pytest.fail(f"the Rust runner is not available: {e}", pytrace=False)
-    cache = {}
-
-    def run(master, specimen):
-        if (master, specimen) not in cache:
-            with tempfile.TemporaryDirectory(prefix="masters-runner-") as d:
-                t0 = time.perf_counter()
-                cols, _ = masters.run_runner(exe, plant_fmu.parent,
-                                             ["--specimen", specimen, "--master", master, *RUNNER_ARGS], d)
-                REPORT.setdefault("runner_wall_s", {})[f"{master}/{specimen}"] = time.perf_counter() - t0
-            assert len(cols["time"]) == N + 1, f"the runner wrote {len(cols['time'])} rows, not {N + 1}"
-            cache[(master, specimen)] = cols
-        return cache[(master, specimen)]
-
-    return run
+    run = masters.cached_runner(plant_fmu.parent, N + 1, REPORT, "masters-runner-")
+    return lambda master, specimen: run(f"{master}/{specimen}",
+                                        ["--specimen", specimen, "--master", master, *RUNNER_ARGS])
 
 
 @pytest.fixture(scope="module")

@@ -22,7 +22,6 @@ test signal shortened to 4 s with 1 s ramps (seed 1), h = Ts = 0.2 ms.
 """
 
 import json
-import tempfile
 import time
 
 import numpy as np
@@ -76,25 +75,13 @@ def _cols(out):
 def runner(plant_fmu, controller_fmu, specimen_fmu):
     """runner(master, three) -> columns of `shaketable run` with the specimen FMU
     (three=True) or the built-in 6.6 Hz specimen (three=False)."""
-    try:
-        exe = masters.runner_binary()
-    except Exception as e:
-        pytest.fail(f"the Rust runner is not available: {e}", pytrace=False)
-    cache = {}
+    run = masters.cached_runner(plant_fmu.parent, N + 1, REPORT, "three-fmu-runner-")
 
-    def run(master, three):
-        if (master, three) not in cache:
-            spec = ["--specimen-fmu", *SPECIMEN_ARGS] if three else ["--specimen", "6.6"]
-            with tempfile.TemporaryDirectory(prefix="three-fmu-runner-") as d:
-                t0 = time.perf_counter()
-                cols, _ = masters.run_runner(exe, plant_fmu.parent, [*spec, "--master", master, *RUNNER_ARGS], d)
-                REPORT.setdefault("runner_wall_s", {})[f"{master}/{'three' if three else 'two'}"] = \
-                    time.perf_counter() - t0
-            assert len(cols["time"]) == N + 1, f"the runner wrote {len(cols['time'])} rows, not {N + 1}"
-            cache[(master, three)] = cols
-        return cache[(master, three)]
+    def go(master, three):
+        spec = ["--specimen-fmu", *SPECIMEN_ARGS] if three else ["--specimen", "6.6"]
+        return run(f"{master}/{'three' if three else 'two'}", [*spec, "--master", master, *RUNNER_ARGS])
 
-    return run
+    return go
 
 
 def test_runner_records_the_specimen_and_sets_the_plant_external(runner):

@@ -6,6 +6,26 @@
 use std::f64::consts::TAU;
 use table_physics::{Plant, PlantParams, Specimen};
 
+/// The crate's plant with specimen `spec` at internal steps of `h`, driven by
+/// 5·[`command`] held over each of `chunks` chunks of `chunk` s (an integer
+/// number of steps): `read` of the plant at the end of every chunk.
+pub fn at_chunk_ends<T>(spec: Specimen, h: f64, chunk: f64, chunks: usize, read: impl Fn(&Plant) -> T) -> Vec<T> {
+    let cfg = table_physics::PlantConfig { specimen: spec, ..Default::default() };
+    let mut pl = Plant::new(&cfg, 0.0).unwrap();
+    pl.set_max_internal_step(h).unwrap();
+    let n = (chunk / h).round() as usize;
+    let mut t = 0.0;
+    (0..chunks)
+        .map(|k| {
+            for _ in 0..n {
+                pl.step(t, h, 5.0 * command(k as f64 * chunk), 0.0);
+                t += h;
+            }
+            read(&pl)
+        })
+        .collect()
+}
+
 /// Absolute state: [q_v, q̇_v, P_m, Y_p, Ẏ_p, Y_t, Ẏ_t, Y_z, Ẏ_z].
 pub type Abs = [f64; 9];
 

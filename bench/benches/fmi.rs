@@ -26,12 +26,8 @@ const ONE_SECOND: u64 = 5000;
 fn plant_calls(c: &mut Criterion) {
     let mut g = c.benchmark_group("plant");
     let mut lp = loop_at(&Scenario::new(Specimen::Linear6_6, true), ONE_SECOND);
-    g.bench_function("getReal_3", |b| {
-        b.iter_custom(|n| lp.time(n, ClosedLoop::plant_get))
-    });
-    g.bench_function("setReal_1", |b| {
-        b.iter_custom(|n| lp.time(n, ClosedLoop::plant_set))
-    });
+    g.bench_function("getReal_3", |b| b.iter_custom(|n| lp.time(n, ClosedLoop::plant_get)));
+    g.bench_function("setReal_1", |b| b.iter_custom(|n| lp.time(n, ClosedLoop::plant_set)));
     // A get after a set: the outputs are recomputed (Model::calculate).
     g.bench_function("setReal_1+getReal_3", |b| {
         b.iter_custom(|n| {
@@ -56,9 +52,7 @@ fn plant_calls(c: &mut Criterion) {
 fn controller_calls(c: &mut Criterion) {
     let mut g = c.benchmark_group("controller");
     let mut lp = loop_at(&Scenario::new(Specimen::Linear6_6, true), ONE_SECOND);
-    g.bench_function("setReal_3", |b| {
-        b.iter_custom(|n| lp.time(n, ClosedLoop::controller_set))
-    });
+    g.bench_function("setReal_3", |b| b.iter_custom(|n| lp.time(n, ClosedLoop::controller_set)));
     g.bench_function("setReal_3+getReal_1", |b| {
         b.iter_custom(|n| {
             lp.time(n, |lp| {

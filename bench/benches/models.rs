@@ -88,7 +88,9 @@ fn reference_signal(c: &mut Criterion) {
     let mut g = c.benchmark_group("signal");
     g.sample_size(10);
     let p = SignalParams::default();
-    g.bench_function("generate_40s", |b| b.iter(|| black_box(signal::generate(black_box(&p)).expect("default signal"))));
+    g.bench_function("generate_40s", |b| {
+        b.iter(|| black_box(signal::generate(black_box(&p)).expect("default signal")))
+    });
     g.finish();
 }
 

@@ -150,9 +150,12 @@ impl Specimen {
                 DEGRADING_WINDOW.0,
                 DEGRADING_WINDOW.1,
             ),
-            Specimen::BoucWen => {
-                table_physics::Specimen::BoucWen { m_b: 590.0, k_b: 1.00e6, c_b: 48.71, law: table_physics::BOUC_WEN_DEFAULT }
-            }
+            Specimen::BoucWen => table_physics::Specimen::BoucWen {
+                m_b: 590.0,
+                k_b: 1.00e6,
+                c_b: 48.71,
+                law: table_physics::BOUC_WEN_DEFAULT,
+            },
             Specimen::EnergyDegrading => table_physics::Specimen::EnergyDegrading {
                 m_b: 590.0,
                 k_b: 1.00e6,
@@ -193,7 +196,10 @@ pub fn packaged() -> Result<(&'static Unpacked, &'static Unpacked), String> {
         static OTHER: std::sync::OnceLock<(Unpacked, Unpacked)> = std::sync::OnceLock::new();
         if OTHER.get().is_none() {
             let dir = Path::new(&dir);
-            let pair = (unpacked_at(&dir.join("ShakingTable"), "ShakingTable")?, unpacked_at(&dir.join("DobController"), "DobController")?);
+            let pair = (
+                unpacked_at(&dir.join("ShakingTable"), "ShakingTable")?,
+                unpacked_at(&dir.join("DobController"), "DobController")?,
+            );
             let _ = OTHER.set(pair);
         }
         let (p, c) = OTHER.get().expect("set above");
@@ -571,7 +577,8 @@ pub struct Recording {
 pub fn record(s: Specimen, dob: bool) -> Recording {
     let reference = dob_control::signal::generate(&dob_control::SignalParams::default()).expect("default signal");
     let (mut p, mut c) = (plant(s), controller());
-    let mut rec = Recording { commands: Vec::with_capacity(reference.len()), inputs: Vec::with_capacity(reference.len()) };
+    let mut rec =
+        Recording { commands: Vec::with_capacity(reference.len()), inputs: Vec::with_capacity(reference.len()) };
     for (k, &a) in reference.iter().enumerate() {
         let o = p.outputs(0.0);
         let u = dob_control::Inputs {

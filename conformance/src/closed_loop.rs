@@ -111,7 +111,12 @@ impl ClosedLoop {
         let t = self.n as f64 * H;
         let (s, y) = self.plant.get_reals(&self.sensors_out);
         assert_eq!(s, OK, "plant fmi2GetReal at t = {t}: {}", self.plant.last());
-        assert_eq!(self.ctrl.set_reals(&self.sensors_in, &y), OK, "controller fmi2SetReal at t = {t}: {}", self.ctrl.last());
+        assert_eq!(
+            self.ctrl.set_reals(&self.sensors_in, &y),
+            OK,
+            "controller fmi2SetReal at t = {t}: {}",
+            self.ctrl.last()
+        );
         if let Some(vr) = self.reference_in {
             let a = crate::input_signal("acceleration_reference", t);
             assert_eq!(self.ctrl.set_real(vr, a), OK, "controller fmi2SetReal at t = {t}: {}", self.ctrl.last());

@@ -117,8 +117,10 @@ type SerializeFMUstateT = unsafe extern "C" fn(fmi2Component, fmi2FMUstate, *mut
 type DeSerializeFMUstateT = unsafe extern "C" fn(fmi2Component, *const c_char, usize, *mut fmi2FMUstate) -> Status;
 type GetDirectionalDerivativeT =
     unsafe extern "C" fn(fmi2Component, *const c_uint, usize, *const c_uint, usize, *const f64, *mut f64) -> Status;
-type SetRealInputDerivativesT = unsafe extern "C" fn(fmi2Component, *const c_uint, usize, *const c_int, *const f64) -> Status;
-type GetRealOutputDerivativesT = unsafe extern "C" fn(fmi2Component, *const c_uint, usize, *const c_int, *mut f64) -> Status;
+type SetRealInputDerivativesT =
+    unsafe extern "C" fn(fmi2Component, *const c_uint, usize, *const c_int, *const f64) -> Status;
+type GetRealOutputDerivativesT =
+    unsafe extern "C" fn(fmi2Component, *const c_uint, usize, *const c_int, *mut f64) -> Status;
 type DoStepT = unsafe extern "C" fn(fmi2Component, f64, f64, c_int) -> Status;
 type GetStatusT = unsafe extern "C" fn(fmi2Component, c_int, *mut Status) -> Status;
 type GetRealStatusT = unsafe extern "C" fn(fmi2Component, c_int, *mut f64) -> Status;
@@ -249,12 +251,15 @@ impl Fmu {
     fn load(model_identifier: &'static str) -> Fmu {
         let archive = packaged_fmu(model_identifier);
         let dir = unzip(&archive, model_identifier);
-        let xml = std::fs::read_to_string(dir.join("modelDescription.xml")).expect("modelDescription.xml in the archive");
-        let md = ModelDescription::from_string(&xml).unwrap_or_else(|e| panic!("{model_identifier}: the XML does not parse: {e:?}"));
+        let xml =
+            std::fs::read_to_string(dir.join("modelDescription.xml")).expect("modelDescription.xml in the archive");
+        let md = ModelDescription::from_string(&xml)
+            .unwrap_or_else(|e| panic!("{model_identifier}: the XML does not parse: {e:?}"));
         let so = dir.join("binaries").join("linux64").join(format!("{model_identifier}.so"));
         // SAFETY: loading runs the library's initialisers; it is the FMU under
         // test, built from this workspace, with no initialisers beyond Rust's.
-        let lib = unsafe { libloading::Library::new(&so) }.unwrap_or_else(|e| panic!("cannot load {}: {e}", so.display()));
+        let lib =
+            unsafe { libloading::Library::new(&so) }.unwrap_or_else(|e| panic!("cannot load {}: {e}", so.display()));
         let f = Functions {
             get_types_platform: sym!(lib, "fmi2GetTypesPlatform"),
             get_version: sym!(lib, "fmi2GetVersion"),
@@ -358,7 +363,8 @@ impl Fmu {
                 t.descendants()
                     .filter(|n| n.has_tag_name("Item"))
                     .map(|i| {
-                        let value = i.attribute("value").and_then(|v| v.parse().ok()).expect("an Item has an integer value");
+                        let value =
+                            i.attribute("value").and_then(|v| v.parse().ok()).expect("an Item has an integer value");
                         (value, i.attribute("name").unwrap_or_default().to_owned())
                     })
                     .collect()
@@ -570,7 +576,11 @@ impl Instance {
     pub fn messages(&self) -> Vec<Message> {
         let m = self.sink.messages.lock().unwrap().clone();
         for x in &m {
-            assert_eq!(x.format, "%s", "the FMU logged with format {:?}: the harness reads one string argument", x.format);
+            assert_eq!(
+                x.format, "%s",
+                "the FMU logged with format {:?}: the harness reads one string argument",
+                x.format
+            );
             assert_eq!(x.instance, self.name, "the message names instance {:?}, not {:?}", x.instance, self.name);
         }
         m
@@ -615,7 +625,14 @@ impl Instance {
         let cs: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap()).collect();
         let ptrs: Vec<*const c_char> = cs.iter().map(|c| c.as_ptr()).collect();
         // SAFETY: `ptrs` holds `len` valid strings (NULL array when empty).
-        unsafe { (self.fmu.f.set_debug_logging)(self.c, on as c_int, ptrs.len(), if ptrs.is_empty() { std::ptr::null() } else { ptrs.as_ptr() }) }
+        unsafe {
+            (self.fmu.f.set_debug_logging)(
+                self.c,
+                on as c_int,
+                ptrs.len(),
+                if ptrs.is_empty() { std::ptr::null() } else { ptrs.as_ptr() },
+            )
+        }
     }
 
     pub fn setup_experiment(&self, tolerance: Option<f64>, start: f64, stop: Option<f64>) -> Status {
@@ -879,7 +896,9 @@ impl Instance {
     pub fn deserialize(&self, bytes: &[u8]) -> (Status, FmuState) {
         let mut st: fmi2FMUstate = std::ptr::null_mut();
         // SAFETY: `bytes` has `len` readable bytes; `st` is writable.
-        let s = unsafe { (self.fmu.f.de_serialize_fmu_state)(self.c, bytes.as_ptr() as *const c_char, bytes.len(), &mut st) };
+        let s = unsafe {
+            (self.fmu.f.de_serialize_fmu_state)(self.c, bytes.as_ptr() as *const c_char, bytes.len(), &mut st)
+        };
         (s, FmuState { fmu: self.fmu, p: st })
     }
 
@@ -904,14 +923,24 @@ impl Instance {
         let order = vec![1; vrs.len()];
         let value = vec![0.0; vrs.len()];
         // SAFETY: each array has `len` elements.
-        unsafe { (self.fmu.f.set_real_input_derivatives)(self.c, vrs.as_ptr(), vrs.len(), order.as_ptr(), value.as_ptr()) }
+        unsafe {
+            (self.fmu.f.set_real_input_derivatives)(self.c, vrs.as_ptr(), vrs.len(), order.as_ptr(), value.as_ptr())
+        }
     }
 
     pub fn get_real_output_derivatives(&self, vrs: &[u32]) -> Status {
         let order = vec![1; vrs.len()];
         let mut value = vec![0.0; vrs.len()];
         // SAFETY: each array has `len` elements.
-        unsafe { (self.fmu.f.get_real_output_derivatives)(self.c, vrs.as_ptr(), vrs.len(), order.as_ptr(), value.as_mut_ptr()) }
+        unsafe {
+            (self.fmu.f.get_real_output_derivatives)(
+                self.c,
+                vrs.as_ptr(),
+                vrs.len(),
+                order.as_ptr(),
+                value.as_mut_ptr(),
+            )
+        }
     }
 
     pub fn get_status(&self, kind: c_int) -> (Status, Status) {

@@ -73,12 +73,33 @@ fn spec_section_6_contract() {
             ("specimen_displacement", "m"),
         ],
     );
-    let table1 = ["K_sv", "omega_sv", "zeta_sv", "C_al", "A_a", "K_a", "M_t", "M_a", "C_af", "C_j", "K_j", "M_b", "K_b", "C_b", "specimen_model"];
+    let table1 = [
+        "K_sv",
+        "omega_sv",
+        "zeta_sv",
+        "C_al",
+        "A_a",
+        "K_a",
+        "M_t",
+        "M_a",
+        "C_af",
+        "C_j",
+        "K_j",
+        "M_b",
+        "K_b",
+        "C_b",
+        "specimen_model",
+    ];
     check(p, Causality::Parameter, &table1.map(|n| (n, "")));
     check(
         c,
         Causality::Input,
-        &[("acceleration_reference", "m/s2"), ("piston_displacement", "m"), ("table_acceleration", "m/s2"), ("cylinder_pressure", "Pa")],
+        &[
+            ("acceleration_reference", "m/s2"),
+            ("piston_displacement", "m"),
+            ("table_acceleration", "m/s2"),
+            ("cylinder_pressure", "Pa"),
+        ],
     );
     check(
         c,
@@ -92,12 +113,32 @@ fn spec_section_6_contract() {
         ],
     );
     let table2 = [
-        "K_ad", "K_ta", "K_pr", "F_p", "F_tv", "F_ta", "F_pr", "tau_int", "K1", "K2", "C", "B", "A_I", "V_I", "Ts", "dob_enabled", "omega_l", "omega_a", "omega_b",
+        "K_ad",
+        "K_ta",
+        "K_pr",
+        "F_p",
+        "F_tv",
+        "F_ta",
+        "F_pr",
+        "tau_int",
+        "K1",
+        "K2",
+        "C",
+        "B",
+        "A_I",
+        "V_I",
+        "Ts",
+        "dob_enabled",
+        "omega_l",
+        "omega_a",
+        "omega_b",
         "reference_source",
     ];
     check(c, Causality::Parameter, &table2.map(|n| (n, "")));
     let items = |fmu: &Fmu, var: &str| -> Vec<String> {
-        let VariableType::Enumeration { declaredType, .. } = &fmu.var(var).variableType else { panic!("{var} is not an enumeration") };
+        let VariableType::Enumeration { declaredType, .. } = &fmu.var(var).variableType else {
+            panic!("{var} is not an enumeration")
+        };
         fmu.enumeration_items(declaredType).into_iter().map(|(_, n)| n).collect()
     };
     assert_eq!(items(c, "reference_source"), ["external", "builtin"]);
@@ -109,7 +150,12 @@ fn spec_section_6_contract() {
     // Every variable carries a description.
     for fmu in [p, c] {
         for v in fmu.variables() {
-            assert!(v.description.as_deref().is_some_and(|d| !d.is_empty()), "{}: {} has no description", fmu.model_identifier, v.name);
+            assert!(
+                v.description.as_deref().is_some_and(|d| !d.is_empty()),
+                "{}: {} has no description",
+                fmu.model_identifier,
+                v.name
+            );
         }
         assert!(!names(fmu, Causality::Output).is_empty());
     }

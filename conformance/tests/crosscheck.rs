@@ -34,7 +34,14 @@ fn setups() -> [Setup; 3] {
             fmu: Fmu::plant(),
             stop: 2.0,
             thin: 5,
-            outputs: &["table_displacement", "table_velocity", "table_acceleration", "piston_displacement", "cylinder_pressure", "valve_flow"],
+            outputs: &[
+                "table_displacement",
+                "table_velocity",
+                "table_acceleration",
+                "piston_displacement",
+                "cylinder_pressure",
+                "valve_flow",
+            ],
         },
         Setup {
             fmu: Fmu::controller(),
@@ -55,7 +62,13 @@ fn setups() -> [Setup; 3] {
             fmu: Fmu::specimen(),
             stop: 2.0,
             thin: 5,
-            outputs: &["base_force", "storey_drift_1", "storey_force_1", "floor_displacement_1", "floor_acceleration_1"],
+            outputs: &[
+                "base_force",
+                "storey_drift_1",
+                "storey_force_1",
+                "floor_displacement_1",
+                "floor_acceleration_1",
+            ],
         },
     ]
 }

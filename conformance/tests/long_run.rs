@@ -52,8 +52,19 @@ fn long_run_in_pieces_with_get_and_set_state() {
         sc.free_with(&cl.ctrl);
     }
     assert_eq!(cl.n, steps);
-    assert_eq!(cl.signature(), expected, "{} s simulated: the run in pieces differs from the run in one go", steps as f64 * H);
-    println!("long run: {} steps ({} s simulated): one go {:.1} s, total {:.1} s", steps, steps as f64 * H, t_one.as_secs_f64(), t.elapsed().as_secs_f64());
+    assert_eq!(
+        cl.signature(),
+        expected,
+        "{} s simulated: the run in pieces differs from the run in one go",
+        steps as f64 * H
+    );
+    println!(
+        "long run: {} steps ({} s simulated): one go {:.1} s, total {:.1} s",
+        steps,
+        steps as f64 * H,
+        t_one.as_secs_f64(),
+        t.elapsed().as_secs_f64()
+    );
 }
 
 /// Between pieces: serialize both FMU states, free both instances, instantiate
@@ -84,5 +95,10 @@ fn long_run_in_pieces_with_serialized_state() {
         }
     }
     assert_eq!(cl.n, steps);
-    assert_eq!(cl.signature(), expected, "{} s simulated: the run through serialized states differs from the run in one go", steps as f64 * H);
+    assert_eq!(
+        cl.signature(),
+        expected,
+        "{} s simulated: the run through serialized states differs from the run in one go",
+        steps as f64 * H
+    );
 }

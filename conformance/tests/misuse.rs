@@ -66,10 +66,17 @@ fn assert_recovers(i: &mut Instance, what: &str) {
     assert_eq!(i.do_step(i.time, H), ERROR, "{what}: fmi2DoStep must be refused in the error state");
     assert!(i.message_count() > n, "{what}: fmi2DoStep in the error state logged nothing");
     let m = &i.last();
-    assert!(m.contains("fmi2DoStep") && m.contains("Error"), "{what}: message does not name the call and the state: {m}");
+    assert!(
+        m.contains("fmi2DoStep") && m.contains("Error"),
+        "{what}: message does not name the call and the state: {m}"
+    );
     assert_eq!(i.reset(), OK, "{what}: fmi2Reset must be allowed in the error state: {}", i.last());
     i.init_quick();
-    assert_eq!(&i.drive(RECOVERY_STEPS), reference(i.fmu), "{what}: after fmi2Reset the instance differs from a fresh one");
+    assert_eq!(
+        &i.drive(RECOVERY_STEPS),
+        reference(i.fmu),
+        "{what}: after fmi2Reset the instance differs from a fresh one"
+    );
 }
 
 /// Asserts the last call returned fmi2Error and logged one message at status
@@ -254,7 +261,8 @@ fn call(name: &str, i: &mut Instance, aux: &Aux) -> (Status, bool) {
     let fmu = i.fmu;
     let input = fmu.variables().find(|v| v.causality == Causality::Input).unwrap().valueReference;
     let out = fmu.output_vrs()[0];
-    let enum_param = fmu.variables().find(|v| matches!(v.variableType, VariableType::Enumeration { .. })).unwrap().valueReference;
+    let enum_param =
+        fmu.variables().find(|v| matches!(v.variableType, VariableType::Enumeration { .. })).unwrap().valueReference;
     let bool_tunable = fmu
         .variables()
         .find(|v| matches!(v.variableType, VariableType::Boolean { .. }) && v.variability == Variability::Tunable)
@@ -377,7 +385,10 @@ fn every_function_in_every_state() {
                 } else {
                     assert!(s <= DISCARD, "{what}: legal call returned {} ({})", status_name(s), i.last());
                     if s == DISCARD {
-                        assert!(name.ends_with("Status"), "{what}: fmi2Discard is only defined for fmi2GetXXXStatus here");
+                        assert!(
+                            name.ends_with("Status"),
+                            "{what}: fmi2Discard is only defined for fmi2GetXXXStatus here"
+                        );
                     }
                     case();
                 }
@@ -411,7 +422,10 @@ fn free_in_every_state() {
         // After an invalid value, after an illegal call in each state.
         let mut i = Instance::new(fmu, "free-nan");
         i.init_quick();
-        assert_eq!(i.set_real(fmu.variables().find(|v| v.causality == Causality::Input).unwrap().valueReference, f64::NAN), ERROR);
+        assert_eq!(
+            i.set_real(fmu.variables().find(|v| v.causality == Causality::Input).unwrap().valueReference, f64::NAN),
+            ERROR
+        );
         i.free();
         case();
         for st in REACHABLE {
@@ -514,7 +528,8 @@ fn value_references_that_do_not_exist() {
                     for set in [false, true] {
                         let mut i = reach(fmu, st, "vr");
                         let n = i.message_count();
-                        let (s, call) = if set { (set_one(&i, ty, vr), set_name(ty)) } else { (get_one(&i, ty, vr), get_name(ty)) };
+                        let (s, call) =
+                            if set { (set_one(&i, ty, vr), set_name(ty)) } else { (get_one(&i, ty, vr), get_name(ty)) };
                         let vr_s = vr.to_string();
                         let what = format!("{}: {call} vr {vr} in {st:?}", fmu.model_identifier);
                         assert_error(&i, s, n, &what, &[call, &vr_s, "does not exist"]);
@@ -541,8 +556,11 @@ fn wrong_type_get_and_set() {
                 for set in [false, true] {
                     let mut i = reach(fmu, St::InitializationMode, "type");
                     let n = i.message_count();
-                    let (s, call) =
-                        if set { (set_one(&i, ty, v.valueReference), set_name(ty)) } else { (get_one(&i, ty, v.valueReference), get_name(ty)) };
+                    let (s, call) = if set {
+                        (set_one(&i, ty, v.valueReference), set_name(ty))
+                    } else {
+                        (get_one(&i, ty, v.valueReference), get_name(ty))
+                    };
                     let what = format!("{}: {call} on {} ({:?})", fmu.model_identifier, v.name, own);
                     assert_error(&i, s, n, &what, &[call, &v.name, "is of type"]);
                     assert_recovers(&mut i, &what);
@@ -566,9 +584,17 @@ fn setting_what_cannot_be_set() {
             let ty = ty_of(&v.variableType);
             let vr = v.valueReference;
             let cases: Vec<(St, &str)> = match (v.causality, v.variability) {
-                (Causality::Output, _) => vec![(St::Instantiated, "an output"), (St::InitializationMode, "an output"), (St::StepComplete, "an output")],
+                (Causality::Output, _) => vec![
+                    (St::Instantiated, "an output"),
+                    (St::InitializationMode, "an output"),
+                    (St::StepComplete, "an output"),
+                ],
                 (Causality::CalculatedParameter, _) => {
-                    vec![(St::Instantiated, "calculated"), (St::InitializationMode, "calculated"), (St::StepComplete, "calculated")]
+                    vec![
+                        (St::Instantiated, "calculated"),
+                        (St::InitializationMode, "calculated"),
+                        (St::StepComplete, "calculated"),
+                    ]
                 }
                 (Causality::Parameter, Variability::Fixed) => vec![(St::StepComplete, "fixed parameter")],
                 (Causality::Parameter, Variability::Tunable) | (Causality::Input, _) => {
@@ -590,7 +616,14 @@ fn setting_what_cannot_be_set() {
                 let mut i = reach(fmu, st, "causality");
                 let n = i.message_count();
                 let s = set_one(&i, ty, vr);
-                let what = format!("{}: {} on {} ({:?}, {:?}) in {st:?}", fmu.model_identifier, set_name(ty), v.name, v.causality, v.variability);
+                let what = format!(
+                    "{}: {} on {} ({:?}, {:?}) in {st:?}",
+                    fmu.model_identifier,
+                    set_name(ty),
+                    v.name,
+                    v.causality,
+                    v.variability
+                );
                 assert_error(&i, s, n, &what, &[set_name(ty), &v.name, why]);
                 if st != St::Instantiated && !matches!(ty, Ty::String) {
                     // Unchanged: read back in the error state. (Before initialization
@@ -616,7 +649,11 @@ fn null_arrays() {
     for fmu in Fmu::all() {
         let real = fmu.output_vrs()[0];
         let input = fmu.variables().find(|v| v.causality == Causality::Input).unwrap().valueReference;
-        let int = fmu.variables().find(|v| matches!(v.variableType, VariableType::Enumeration { .. })).unwrap().valueReference;
+        let int = fmu
+            .variables()
+            .find(|v| matches!(v.variableType, VariableType::Enumeration { .. }))
+            .unwrap()
+            .valueReference;
         let vrs2r = [real, real];
         let vrs2i = [int, int];
         let vrs2in = [input, input];
@@ -642,15 +679,47 @@ fn null_arrays() {
                 // SAFETY: each non-null pointer points to 2 elements and nvr <= 2.
                 unsafe {
                     match call {
-                        "fmi2GetReal" => i.get_real_raw(if vr_ok { vrs2r.as_ptr() } else { null_u }, nvr, if val_ok { vals_r.as_mut_ptr() } else { std::ptr::null_mut() }),
-                        "fmi2SetReal" => i.set_real_raw(if vr_ok { vrs2in.as_ptr() } else { null_u }, nvr, if val_ok { vals_r.as_ptr() } else { std::ptr::null() }),
-                        "fmi2GetInteger" => i.get_integer_raw(if vr_ok { vrs2i.as_ptr() } else { null_u }, nvr, if val_ok { vals_i.as_mut_ptr() } else { std::ptr::null_mut() }),
+                        "fmi2GetReal" => i.get_real_raw(
+                            if vr_ok { vrs2r.as_ptr() } else { null_u },
+                            nvr,
+                            if val_ok { vals_r.as_mut_ptr() } else { std::ptr::null_mut() },
+                        ),
+                        "fmi2SetReal" => i.set_real_raw(
+                            if vr_ok { vrs2in.as_ptr() } else { null_u },
+                            nvr,
+                            if val_ok { vals_r.as_ptr() } else { std::ptr::null() },
+                        ),
+                        "fmi2GetInteger" => i.get_integer_raw(
+                            if vr_ok { vrs2i.as_ptr() } else { null_u },
+                            nvr,
+                            if val_ok { vals_i.as_mut_ptr() } else { std::ptr::null_mut() },
+                        ),
                         // Enumerations are fixed parameters: set them in initialization mode.
-                        "fmi2SetInteger" => i.set_integer_raw(if vr_ok { vrs2i.as_ptr() } else { null_u }, nvr, if val_ok { [1i32, 1].as_ptr() } else { std::ptr::null() }),
-                        "fmi2GetBoolean" => i.get_boolean_raw(if vr_ok { vrs2i.as_ptr() } else { null_u }, nvr, if val_ok { vals_i.as_mut_ptr() } else { std::ptr::null_mut() }),
-                        "fmi2SetBoolean" => i.set_boolean_raw(if vr_ok { vrs2i.as_ptr() } else { null_u }, nvr, if val_ok { vals_i.as_ptr() } else { std::ptr::null() }),
-                        "fmi2GetString" => i.get_string_raw(if vr_ok { vrs2i.as_ptr() } else { null_u }, nvr, if val_ok { vals_s.as_mut_ptr() } else { std::ptr::null_mut() }),
-                        "fmi2SetString" => i.set_string_raw(if vr_ok { vrs2i.as_ptr() } else { null_u }, nvr, if val_ok { vals_s_in.as_ptr() } else { std::ptr::null() }),
+                        "fmi2SetInteger" => i.set_integer_raw(
+                            if vr_ok { vrs2i.as_ptr() } else { null_u },
+                            nvr,
+                            if val_ok { [1i32, 1].as_ptr() } else { std::ptr::null() },
+                        ),
+                        "fmi2GetBoolean" => i.get_boolean_raw(
+                            if vr_ok { vrs2i.as_ptr() } else { null_u },
+                            nvr,
+                            if val_ok { vals_i.as_mut_ptr() } else { std::ptr::null_mut() },
+                        ),
+                        "fmi2SetBoolean" => i.set_boolean_raw(
+                            if vr_ok { vrs2i.as_ptr() } else { null_u },
+                            nvr,
+                            if val_ok { vals_i.as_ptr() } else { std::ptr::null() },
+                        ),
+                        "fmi2GetString" => i.get_string_raw(
+                            if vr_ok { vrs2i.as_ptr() } else { null_u },
+                            nvr,
+                            if val_ok { vals_s.as_mut_ptr() } else { std::ptr::null_mut() },
+                        ),
+                        "fmi2SetString" => i.set_string_raw(
+                            if vr_ok { vrs2i.as_ptr() } else { null_u },
+                            nvr,
+                            if val_ok { vals_s_in.as_ptr() } else { std::ptr::null() },
+                        ),
                         _ => unreachable!(),
                     }
                 }
@@ -692,7 +761,9 @@ fn non_finite_reals_are_refused() {
                 _ => &[],
             };
             for &st in states {
-                for (x, shown) in [(f64::NAN, "NaN"), (f64::INFINITY, "inf"), (f64::NEG_INFINITY, "-inf"), (-f64::NAN, "NaN")] {
+                for (x, shown) in
+                    [(f64::NAN, "NaN"), (f64::INFINITY, "inf"), (f64::NEG_INFINITY, "-inf"), (-f64::NAN, "NaN")]
+                {
                     let mut i = reach(fmu, st, "nan");
                     let old = (st != St::Instantiated).then(|| i.get_real(v.valueReference).1);
                     let n = i.message_count();
@@ -748,9 +819,21 @@ fn enumeration_values_out_of_range() {
             // Every item is accepted and initializes (or is refused with a message).
             for (x, item) in &items {
                 let mut i = reach(fmu, St::InitializationMode, "enum-ok");
-                assert_eq!(i.set_integer(v.valueReference, *x), OK, "{}: {} = {x} ({item})", fmu.model_identifier, v.name);
+                assert_eq!(
+                    i.set_integer(v.valueReference, *x),
+                    OK,
+                    "{}: {} = {x} ({item})",
+                    fmu.model_identifier,
+                    v.name
+                );
                 let s = i.exit_initialization_mode();
-                assert!(s == OK || s == ERROR, "{}: exit with {} = {item}: {}", fmu.model_identifier, v.name, status_name(s));
+                assert!(
+                    s == OK || s == ERROR,
+                    "{}: exit with {} = {item}: {}",
+                    fmu.model_identifier,
+                    v.name,
+                    status_name(s)
+                );
                 if s == OK {
                     i.time = 0.0;
                     i.drive(3);
@@ -782,7 +865,13 @@ fn negative_and_huge_integers() {
                 let above = max.is_some_and(|m| x > m);
                 if below || above {
                     let xs = x.to_string();
-                    assert_error(&i, s, n, &what, &["fmi2SetInteger", &v.name, &xs, if below { "minimum" } else { "maximum" }]);
+                    assert_error(
+                        &i,
+                        s,
+                        n,
+                        &what,
+                        &["fmi2SetInteger", &v.name, &xs, if below { "minimum" } else { "maximum" }],
+                    );
                     assert_recovers(&mut i, &what);
                 } else {
                     assert_eq!(s, OK, "{what}: {}", i.last());
@@ -849,7 +938,11 @@ fn extreme_parameter_values_never_crash_or_hang() {
                         (s_set, s_exit, msg, steps)
                     });
                     assert!(s_set == OK || s_set == ERROR, "fmi2SetReal returned {}", status_name(s_set));
-                    assert!(s_exit <= WARNING || s_exit == ERROR, "fmi2ExitInitializationMode returned {} ({msg})", status_name(s_exit));
+                    assert!(
+                        s_exit <= WARNING || s_exit == ERROR,
+                        "fmi2ExitInitializationMode returned {} ({msg})",
+                        status_name(s_exit)
+                    );
                     if s_set == ERROR || s_exit == ERROR {
                         assert!(msg.contains(&name), "the refusal does not name the parameter: {msg}");
                     }
@@ -858,7 +951,11 @@ fn extreme_parameter_values_never_crash_or_hang() {
                     }
                 });
                 if let Err(p) = r {
-                    let m = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+                    let m = p
+                        .downcast_ref::<String>()
+                        .cloned()
+                        .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .unwrap_or_default();
                     failures.push(if m.starts_with(&w) { m } else { format!("{w}: {m}") });
                 }
                 case();
@@ -962,7 +1059,11 @@ fn huge_step_is_refused_without_hanging() {
                 assert!(m.contains("fmi2DoStep") && m.contains("communicationStepSize"), "{m}");
             });
             if let Err(p) = r {
-                let m = p.downcast_ref::<String>().cloned().or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string())).unwrap_or_default();
+                let m = p
+                    .downcast_ref::<String>()
+                    .cloned()
+                    .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                    .unwrap_or_default();
                 failures.push(format!("{w}: {m}"));
             }
             case();
@@ -989,7 +1090,8 @@ fn args(fmu: &Fmu) -> InstantiateArgs {
 }
 
 fn refused(fmu: &'static Fmu, a: InstantiateArgs, needles: &[&str]) {
-    let what = format!("{}: fmi2Instantiate({:?}, type {}, guid {:?})", fmu.model_identifier, a.name, a.fmu_type, a.guid);
+    let what =
+        format!("{}: fmi2Instantiate({:?}, type {}, guid {:?})", fmu.model_identifier, a.name, a.fmu_type, a.guid);
     match Instance::with(fmu, a) {
         Ok(_) => panic!("{what}: accepted"),
         Err(msgs) => {
@@ -1009,10 +1111,22 @@ fn instantiate_arguments() {
     for fmu in Fmu::all() {
         let other = fmu.other();
         let wrong = "{00000000-0000-0000-0000-000000000000}";
-        refused(fmu, InstantiateArgs { guid: Some(wrong.into()), ..args(fmu) }, &["fmi2Instantiate", "fmuGUID", wrong, &fmu.guid]);
-        refused(fmu, InstantiateArgs { guid: Some(other.guid.clone()), ..args(fmu) }, &["fmi2Instantiate", "fmuGUID", &other.guid]);
+        refused(
+            fmu,
+            InstantiateArgs { guid: Some(wrong.into()), ..args(fmu) },
+            &["fmi2Instantiate", "fmuGUID", wrong, &fmu.guid],
+        );
+        refused(
+            fmu,
+            InstantiateArgs { guid: Some(other.guid.clone()), ..args(fmu) },
+            &["fmi2Instantiate", "fmuGUID", &other.guid],
+        );
         refused(fmu, InstantiateArgs { guid: Some(String::new()), ..args(fmu) }, &["fmi2Instantiate", "fmuGUID"]);
-        refused(fmu, InstantiateArgs { fmu_type: fmi2ModelExchange, ..args(fmu) }, &["fmi2Instantiate", "fmuType", "0"]);
+        refused(
+            fmu,
+            InstantiateArgs { fmu_type: fmi2ModelExchange, ..args(fmu) },
+            &["fmi2Instantiate", "fmuType", "0"],
+        );
         refused(fmu, InstantiateArgs { fmu_type: 7, ..args(fmu) }, &["fmi2Instantiate", "fmuType", "7"]);
         refused(fmu, InstantiateArgs { fmu_type: -1, ..args(fmu) }, &["fmi2Instantiate", "fmuType", "-1"]);
         refused(fmu, InstantiateArgs { name: String::new(), ..args(fmu) }, &["fmi2Instantiate", "instanceName"]);
@@ -1021,14 +1135,28 @@ fn instantiate_arguments() {
         // NULL allocator callbacks (canNotUseMemoryManagementFunctions="true"),
         // logging on.
         let long = "x".repeat(100_000);
-        for res in [None, Some(""), Some("not a URI at all"), Some("file:///does/not/exist"), Some("::::%%%%\u{7f}"), Some(long.as_str())] {
+        for res in [
+            None,
+            Some(""),
+            Some("not a URI at all"),
+            Some("file:///does/not/exist"),
+            Some("::::%%%%\u{7f}"),
+            Some(long.as_str()),
+        ] {
             let mut i = Instance::with(fmu, InstantiateArgs { resource_location: res.map(str::to_owned), ..args(fmu) })
-                .unwrap_or_else(|m| panic!("{}: resource location {:?} refused: {m:?}", fmu.model_identifier, res.map(|r| &r[..r.len().min(40)])));
+                .unwrap_or_else(|m| {
+                    panic!(
+                        "{}: resource location {:?} refused: {m:?}",
+                        fmu.model_identifier,
+                        res.map(|r| &r[..r.len().min(40)])
+                    )
+                });
             i.init_quick();
             i.drive(2);
             case();
         }
-        let mut i = Instance::with(fmu, InstantiateArgs { null_allocator: true, logging_on: true, ..args(fmu) }).expect("NULL allocateMemory/freeMemory");
+        let mut i = Instance::with(fmu, InstantiateArgs { null_allocator: true, logging_on: true, ..args(fmu) })
+            .expect("NULL allocateMemory/freeMemory");
         i.init_quick();
         i.drive(2);
         case();
@@ -1041,15 +1169,37 @@ fn instantiate_arguments() {
         let no_logger = CallbackFunctions { logger: None, ..cb };
         // SAFETY: each case passes NULL or valid pointers.
         unsafe {
-            assert!(!instantiate_raw(fmu, std::ptr::null(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &cb), "NULL instanceName accepted");
+            assert!(
+                !instantiate_raw(fmu, std::ptr::null(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &cb),
+                "NULL instanceName accepted"
+            );
             case();
-            assert!(!instantiate_raw(fmu, name.as_ptr(), fmi2CoSimulation, std::ptr::null(), std::ptr::null(), &cb), "NULL fmuGUID accepted");
+            assert!(
+                !instantiate_raw(fmu, name.as_ptr(), fmi2CoSimulation, std::ptr::null(), std::ptr::null(), &cb),
+                "NULL fmuGUID accepted"
+            );
             case();
-            assert!(!instantiate_raw(fmu, name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), std::ptr::null()), "NULL callbacks accepted");
+            assert!(
+                !instantiate_raw(
+                    fmu,
+                    name.as_ptr(),
+                    fmi2CoSimulation,
+                    guid.as_ptr(),
+                    std::ptr::null(),
+                    std::ptr::null()
+                ),
+                "NULL callbacks accepted"
+            );
             case();
-            assert!(!instantiate_raw(fmu, name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &no_logger), "NULL logger accepted");
+            assert!(
+                !instantiate_raw(fmu, name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &no_logger),
+                "NULL logger accepted"
+            );
             case();
-            assert!(instantiate_raw(fmu, name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &cb), "NULL resource location refused");
+            assert!(
+                instantiate_raw(fmu, name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), std::ptr::null(), &cb),
+                "NULL resource location refused"
+            );
             case();
         }
         let msgs = sink.messages.lock().unwrap();
@@ -1161,7 +1311,13 @@ fn corrupt_serialized_states_are_refused() {
             let n = i.message_count();
             let (s, st) = i.deserialize(&bad);
             assert!(st.is_null());
-            assert_error(&i, s, n, &format!("{name}: version {v}"), &["fmi2DeSerializeFMUstate", "version", &v.to_string()]);
+            assert_error(
+                &i,
+                s,
+                n,
+                &format!("{name}: version {v}"),
+                &["fmi2DeSerializeFMUstate", "version", &v.to_string()],
+            );
             assert_recovers(&mut i, "after a wrong version");
         }
         // From the other FMU.
@@ -1170,7 +1326,13 @@ fn corrupt_serialized_states_are_refused() {
         let n = i.message_count();
         let (s, st) = i.deserialize(&their);
         assert!(st.is_null());
-        assert_error(&i, s, n, &format!("{name}: a state of {}", other.model_identifier), &["fmi2DeSerializeFMUstate", &other.guid]);
+        assert_error(
+            &i,
+            s,
+            n,
+            &format!("{name}: a state of {}", other.model_identifier),
+            &["fmi2DeSerializeFMUstate", &other.guid],
+        );
         assert_recovers(&mut i, "after a foreign state");
         // NULL bytes with size > 0, NULL state pointer.
         // SAFETY: NULL where the case says, valid pointers elsewhere.
@@ -1179,7 +1341,10 @@ fn corrupt_serialized_states_are_refused() {
             assert_eq!((fmu.f.de_serialize_fmu_state)(i.c, std::ptr::null(), 10, &mut st), ERROR);
             assert!(st.is_null());
             assert_eq!(i.reset(), OK);
-            assert_eq!((fmu.f.de_serialize_fmu_state)(i.c, bytes.as_ptr() as *const _, bytes.len(), std::ptr::null_mut()), ERROR);
+            assert_eq!(
+                (fmu.f.de_serialize_fmu_state)(i.c, bytes.as_ptr() as *const _, bytes.len(), std::ptr::null_mut()),
+                ERROR
+            );
             assert_eq!(i.reset(), OK);
         }
         case();
@@ -1247,7 +1412,11 @@ fn altered_payloads_with_valid_checksums_never_crash() {
         });
         let (accepted, fatal) = report_;
         println!("misuse: {name}: {accepted} altered payloads accepted, {} gave fmi2Fatal", fatal.len());
-        assert!(fatal.is_empty(), "{name}: altered serialized states made the FMU panic (fmi2Fatal):\n{}", fatal[..fatal.len().min(10)].join("\n"));
+        assert!(
+            fatal.is_empty(),
+            "{name}: altered serialized states made the FMU panic (fmi2Fatal):\n{}",
+            fatal[..fatal.len().min(10)].join("\n")
+        );
         CASES.fetch_add((body - payload_start) / stride * 3, Ordering::Relaxed);
     }
     report("altered_payloads_with_valid_checksums_never_crash", before);
@@ -1270,7 +1439,12 @@ fn bad_state_handles() {
         let (_, st) = i.get_state();
         let stale = st.p;
         st.free_with(&i);
-        for (what, p) in [("junk", junk.as_mut_ptr() as fmi2FMUstate), ("stale", stale), ("foreign", foreign.p), ("NULL", std::ptr::null_mut())] {
+        for (what, p) in [
+            ("junk", junk.as_mut_ptr() as fmi2FMUstate),
+            ("stale", stale),
+            ("foreign", foreign.p),
+            ("NULL", std::ptr::null_mut()),
+        ] {
             let n = i.message_count();
             // SAFETY: `p` points to readable memory or is a pointer the FMU
             // promises to look up before dereferencing (fmustate.rs registry).
@@ -1282,12 +1456,24 @@ fn bad_state_handles() {
             if !p.is_null() {
                 let n = i.message_count();
                 let s = i.free_state(&mut h);
-                assert_error(&i, s, n, &format!("{}: fmi2FreeFMUstate({what})", fmu.model_identifier), &["fmi2FreeFMUstate"]);
+                assert_error(
+                    &i,
+                    s,
+                    n,
+                    &format!("{}: fmi2FreeFMUstate({what})", fmu.model_identifier),
+                    &["fmi2FreeFMUstate"],
+                );
                 assert_recovers(&mut i, what);
                 i.drive(1);
                 let n = i.message_count();
                 let s = i.serialized_size(&h).0;
-                assert_error(&i, s, n, &format!("{}: fmi2SerializedFMUstateSize({what})", fmu.model_identifier), &["fmi2SerializedFMUstateSize"]);
+                assert_error(
+                    &i,
+                    s,
+                    n,
+                    &format!("{}: fmi2SerializedFMUstateSize({what})", fmu.model_identifier),
+                    &["fmi2SerializedFMUstateSize"],
+                );
                 assert_recovers(&mut i, what);
                 i.drive(1);
             }
@@ -1329,7 +1515,10 @@ fn the_fatal_state_when_a_model_panics() {
     assert_eq!(i.set_real(fmu.vr("Ts"), 1e-300), OK);
     let s = i.exit_initialization_mode();
     if s != FATAL {
-        println!("misuse: the fatal state is not reachable any more (Ts = 1e-300 gave {}): nothing to check", status_name(s));
+        println!(
+            "misuse: the fatal state is not reachable any more (Ts = 1e-300 gave {}): nothing to check",
+            status_name(s)
+        );
         assert_eq!(s, ERROR, "{}", i.last());
         return;
     }

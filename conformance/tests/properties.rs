@@ -57,7 +57,12 @@ fn reset_is_a_fresh_instance() {
             prep(&mut i);
             assert_eq!(i.reset(), OK, "{}: reset in {what}: {}", fmu.model_identifier, i.last());
             i.init_quick();
-            assert_eq!(i.drive(STEPS), fresh, "{}: after reset in {what} the run differs from a fresh instance", fmu.model_identifier);
+            assert_eq!(
+                i.drive(STEPS),
+                fresh,
+                "{}: after reset in {what} the run differs from a fresh instance",
+                fmu.model_identifier
+            );
             assert_eq!(i.reset(), OK);
         }
     }
@@ -403,7 +408,11 @@ fn run_sequence(fmu: &'static Fmu, ops: &[Op]) -> Result<(), String> {
 }
 
 fn cases() -> u32 {
-    std::env::var("CONFORMANCE_PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(if long() { 100_000 } else { 2000 })
+    std::env::var("CONFORMANCE_PROPTEST_CASES").ok().and_then(|s| s.parse().ok()).unwrap_or(if long() {
+        100_000
+    } else {
+        2000
+    })
 }
 
 /// Sequences and calls run (all FMUs), for the report.

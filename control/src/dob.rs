@@ -49,12 +49,7 @@ pub fn n_polynomial(d: &DobParams, k_pr_f_pr: f64) -> [f64; 4] {
     let w = d.omega_sv;
     let g = 1.0 / (d.k_sv * w * w);
     let (q1, q0) = (2.0 * d.zeta_sv * w, w * w);
-    [
-        d.k_a * g,
-        (d.c_al + q1 * d.k_a) * g,
-        (q1 * d.c_al + q0 * d.k_a) * g,
-        q0 * d.c_al * g + k_pr_f_pr,
-    ]
+    [d.k_a * g, (d.c_al + q1 * d.k_a) * g, (q1 * d.c_al + q0 * d.k_a) * g, q0 * d.c_al * g + k_pr_f_pr]
 }
 
 /// Continuous `G_L(s)·N(s)/A_a` as `(num, den)`, highest power first;
@@ -63,10 +58,7 @@ pub fn compensator_section(d: &DobParams, k_pr_f_pr: f64) -> ([f64; 4], [f64; 4]
     let wl = d.omega_l;
     let gain = wl * wl * wl / d.a_a;
     let n = n_polynomial(d, k_pr_f_pr);
-    (
-        [n[0] * gain, n[1] * gain, n[2] * gain, n[3] * gain],
-        [1.0, 3.0 * wl, 3.0 * wl * wl, wl * wl * wl],
-    )
+    ([n[0] * gain, n[1] * gain, n[2] * gain, n[3] * gain], [1.0, 3.0 * wl, 3.0 * wl * wl, wl * wl * wl])
 }
 
 /// The values inside the observer at one sample (computed by [`Dob::evaluate`]).

@@ -100,10 +100,7 @@ impl IntegralCompensator {
         let mut c_d = [[0.0; 2]; 4];
         let mut d_d = [0.0; 4];
         for k in 0..4 {
-            c_d[k] = [
-                cc[k][0] * m[0][0] + cc[k][1] * m[1][0],
-                cc[k][0] * m[0][1] + cc[k][1] * m[1][1],
-            ];
+            c_d[k] = [cc[k][0] * m[0][0] + cc[k][1] * m[1][0], cc[k][0] * m[0][1] + cc[k][1] * m[1][1]];
             d_d[k] = dc[k] + h * (cc[k][0] * mb[0] + cc[k][1] * mb[1]);
         }
         IntegralCompensator { a_delta, b_d, c_d, d_d, x: [0.0; 2], ts }

@@ -230,7 +230,13 @@ impl ControllerParams {
             ("B", (p.k1 * p.k2 * p.b).abs().sqrt(), ""),
         ] {
             if rate > 0.0 && rate * p.ts < MIN_RATE_TIMES_TS {
-                let value = if name == "tau_int" { p.tau_int } else if name == "B" { p.b } else { rate };
+                let value = if name == "tau_int" {
+                    p.tau_int
+                } else if name == "B" {
+                    p.b
+                } else {
+                    rate
+                };
                 return Err(format!(
                     "{} is too slow for Ts = {} s: its rate times Ts is {:e}, below {MIN_RATE_TIMES_TS:e}",
                     show(name, value, unit),
@@ -327,10 +333,6 @@ fn below(name: &str, v: f64, nyquist: f64) -> Result<(), String> {
     if v < nyquist {
         Ok(())
     } else {
-        Err(format!(
-            "{} must be below the Nyquist frequency π/Ts = {} rad/s",
-            show(name, v, "rad/s"),
-            num(nyquist)
-        ))
+        Err(format!("{} must be below the Nyquist frequency π/Ts = {} rad/s", show(name, v, "rad/s"), num(nyquist)))
     }
 }

@@ -216,9 +216,7 @@ pub fn seed_to_u64(seed: i32) -> u64 {
 /// The phase φ_k of every line k = 1..=k_max, in order of k (index 0 is line 1).
 pub fn line_phases(seed: i32, k_max: usize) -> Vec<f64> {
     let mut rng = ChaCha20Rng::seed_from_u64(seed_to_u64(seed));
-    (0..k_max)
-        .map(|_| TAU * ((rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)))
-        .collect()
+    (0..k_max).map(|_| TAU * ((rng.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64))).collect()
 }
 
 /// The multisine scaled to `rms`, **before** the ramps (length N).

@@ -29,7 +29,11 @@ fn constant_reference_gives_static_r() {
         let y = c.output(&u, false);
         let r_static = 1.0 / (p.k1 * p.k2 * p.b);
         let err = (y.displacement_reference / r_static - 1.0).abs();
-        println!("{}: R = {} m, static 1/(K1K2B) = {r_static} m, rel. error {err:.1e}", preset.name(), y.displacement_reference);
+        println!(
+            "{}: R = {} m, static 1/(K1K2B) = {r_static} m, rel. error {err:.1e}",
+            preset.name(),
+            y.displacement_reference
+        );
         // Tolerance: the delta-form update stops moving once an increment is
         // below half an ulp of the state, i.e. within ulp/(2|λ|) of the fixed
         // point, |λ| = Ts·|s_pole| ≈ 4.5e-4 (tuned) → ≈ 2.5e-13 relative.
@@ -129,7 +133,12 @@ fn feedback_law_matches_equations_9_and_10() {
     // path times the input: check the static parts of eqs. (9), (10).
     let p = ControllerParams::default();
     let c = Controller::new(&p).unwrap();
-    let u = Inputs { acceleration_reference: 0.0, piston_displacement: 0.002, table_acceleration: 0.0, cylinder_pressure: 0.0 };
+    let u = Inputs {
+        acceleration_reference: 0.0,
+        piston_displacement: 0.002,
+        table_acceleration: 0.0,
+        cylinder_pressure: 0.0,
+    };
     let y = c.output(&u, false);
     assert_eq!(y.feedback_command, -p.f_p * p.k_ad * 0.002);
     let u = Inputs { cylinder_pressure: 1e6, ..Inputs::default() };

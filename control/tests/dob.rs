@@ -30,7 +30,12 @@ fn simulate(p: &ControllerParams, f: f64, seconds: f64) -> Run {
         let v = w * x0 * (w * t).cos();
         let force = d0 * (w * t + phi).sin();
         let pm = ((d.m_a + d.m_t) * ya + d.c_af * v + force) / d.a_a;
-        let u = Inputs { acceleration_reference: 0.0, piston_displacement: x0 * (w * t).sin(), table_acceleration: ya, cylinder_pressure: pm };
+        let u = Inputs {
+            acceleration_reference: 0.0,
+            piston_displacement: x0 * (w * t).sin(),
+            table_acceleration: ya,
+            cylinder_pressure: pm,
+        };
         let y = c.step(&u, true);
         run.est.push(y.disturbance_estimate);
         run.d.push(force);
@@ -66,7 +71,8 @@ fn estimate_is_band_passed_force_at_5_hz() {
     let v_ph = Complex::new(w * x0, 0.0);
     let ya_ph = Complex::new(0.0, w * w * x0); // −ω²x0 sin = Re{jω²x0 e^{jωt}}
     let f_ph = v_ph.scale(p.dob.c_af) + d_ph;
-    let est_ph_discrete = rest * (dob.first_section().response_u(w) * f_ph + dob.first_section().response_v(w) * ya_ph.scale(-p.dob.c_af));
+    let est_ph_discrete = rest
+        * (dob.first_section().response_u(w) * f_ph + dob.first_section().response_v(w) * ya_ph.scale(-p.dob.c_af));
     let est_ph_continuous = gb * d_ph;
 
     let (mut err_d, mut err_c, mut err_raw) = (0.0f64, 0.0f64, 0.0f64);

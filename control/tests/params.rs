@@ -66,7 +66,10 @@ fn bad_parameters_are_refused_by_name() {
         (ControllerParams { dob: DobParams { omega_sv: 0.0, ..dd }, ..d }, "dob_omega_sv = 0 rad/s must be > 0".into()),
         (ControllerParams { dob: DobParams { zeta_sv: -0.1, ..dd }, ..d }, "dob_zeta_sv = -0.1 must be ≥ 0".into()),
         (ControllerParams { dob: DobParams { k_a: -1e-13, ..dd }, ..d }, "dob_K_a = -1e-13 m³/Pa must be ≥ 0".into()),
-        (ControllerParams { dob: DobParams { c_al: f64::NAN, ..dd }, ..d }, "dob_C_al = NaN m³/(s·Pa) must be finite".into()),
+        (
+            ControllerParams { dob: DobParams { c_al: f64::NAN, ..dd }, ..d },
+            "dob_C_al = NaN m³/(s·Pa) must be finite".into(),
+        ),
     ];
     for (p, msg) in cases {
         assert_eq!(Controller::new(&p).unwrap_err(), msg);

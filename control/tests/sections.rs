@@ -42,10 +42,8 @@ fn check(name: &str, discrete: impl Fn(f64) -> Complex, num: &[f64], den: &[f64]
         let hc = continuous_response(num, den, w);
         let ec = (hd / hc - Complex::ONE).abs();
         let em = (hd.abs() / hc.abs() - 1.0).abs();
-        let sens = (0..=20)
-            .map(|i| log_sensitivity(num, den, w + (wp - w) * i as f64 / 20.0))
-            .fold(0.0f64, f64::max)
-            * 1.01;
+        let sens =
+            (0..=20).map(|i| log_sensitivity(num, den, w + (wp - w) * i as f64 / 20.0)).fold(0.0f64, f64::max) * 1.01;
         let bound = (sens * (wp / w).ln()).exp_m1();
         assert!(ec <= bound, "{name} at {f} Hz: error {ec:e} exceeds warping bound {bound:e}");
         assert!(em <= bound, "{name} at {f} Hz: magnitude error {em:e} exceeds {bound:e}");
@@ -109,9 +107,7 @@ fn band_pass_sections_match_formula() {
     // The whole G_B: product of six identical factors.
     let n6 = poly_pow(&n, 6);
     let d6 = poly_pow(&d, 6);
-    let gb = |w: f64| {
-        dob.band_sections().iter().fold(dob.first_section().response_u(w), |acc, s| acc * s.response(w))
-    };
+    let gb = |w: f64| dob.band_sections().iter().fold(dob.first_section().response_u(w), |acc, s| acc * s.response(w));
     check("G_B (12th order)", gb, &n6, &d6, p.ts);
 }
 

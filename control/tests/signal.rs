@@ -173,7 +173,10 @@ fn bad_signal_parameters_are_refused() {
         (SignalParams { f_low: 3.0, ..d }, "reference_f_low = 3 Hz must be < reference_f1 = 2 Hz"),
         (SignalParams { f1: 16.0, ..d }, "reference_f1 = 16 Hz must be ≤ reference_f2 = 15 Hz"),
         (SignalParams { f_high: 15.0, ..d }, "reference_f2 = 15 Hz must be < reference_f_high = 15 Hz"),
-        (SignalParams { f_high: 3000.0, ..d }, "reference_f_high = 3000 Hz must be ≤ the Nyquist frequency 1/(2 Ts) = 2500 Hz"),
+        (
+            SignalParams { f_high: 3000.0, ..d },
+            "reference_f_high = 3000 Hz must be ≤ the Nyquist frequency 1/(2 Ts) = 2500 Hz",
+        ),
         (SignalParams { ramp: -1.0, ..d }, "reference_ramp = -1 s must be ≥ 0"),
     ];
     for (p, msg) in cases {

@@ -100,11 +100,8 @@ unsafe fn guarded<M: Model>(
     let inst = &mut comp.inst;
     let state = inst.state();
     if !call.allowed_in(state) {
-        let allowed: Vec<String> = State::ALL
-            .iter()
-            .filter(|s| call.allowed_in(**s))
-            .map(|s| format!("{s:?}"))
-            .collect();
+        let allowed: Vec<String> =
+            State::ALL.iter().filter(|s| call.allowed_in(**s)).map(|s| format!("{s:?}")).collect();
         inst.logger.error(&format!(
             "{} is not allowed in state {state:?} (allowed in: {})",
             call.name(),
@@ -276,8 +273,7 @@ pub unsafe fn set_debug_logging<M: Model>(
             for (i, &p) in cats.iter().enumerate() {
                 let name = string(p).ok_or_else(|| format!("{}: categories[{i}] is NULL", call.name()))?;
                 let idx = crate::logging::Categories::index(&name).ok_or_else(|| {
-                    let known: Vec<&str> =
-                        model_description::LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
+                    let known: Vec<&str> = model_description::LOG_CATEGORIES.iter().map(|(n, _)| *n).collect();
                     format!("{}: unknown log category {name:?} (known: {})", call.name(), known.join(", "))
                 })?;
                 new.set(idx, on);
@@ -336,7 +332,9 @@ pub unsafe fn get_real<M: Model>(
 ) -> fmi2Status {
     let call = Call::GetReal;
     // SAFETY: forwarded contract.
-    unsafe { guarded::<M>(c, call, |inst| inst.get_real(slice(vr, nvr, call, "vr")?, slice_mut(value, nvr, call, "value")?)) }
+    unsafe {
+        guarded::<M>(c, call, |inst| inst.get_real(slice(vr, nvr, call, "vr")?, slice_mut(value, nvr, call, "value")?))
+    }
 }
 
 /// # Safety
@@ -350,7 +348,9 @@ pub unsafe fn get_integer<M: Model>(
     let call = Call::GetInteger;
     // SAFETY: forwarded contract.
     unsafe {
-        guarded::<M>(c, call, |inst| inst.get_integer(slice(vr, nvr, call, "vr")?, slice_mut(value, nvr, call, "value")?))
+        guarded::<M>(c, call, |inst| {
+            inst.get_integer(slice(vr, nvr, call, "vr")?, slice_mut(value, nvr, call, "value")?)
+        })
     }
 }
 
@@ -420,9 +420,7 @@ pub unsafe fn set_real<M: Model>(
     let call = Call::SetReal;
     // SAFETY: forwarded contract.
     unsafe {
-        guarded::<M>(c, call, |inst| {
-            inst.set_real(slice(vr, nvr, call, "vr")?, slice(value, nvr, call, "value")?)
-        })
+        guarded::<M>(c, call, |inst| inst.set_real(slice(vr, nvr, call, "vr")?, slice(value, nvr, call, "value")?))
     }
 }
 
@@ -437,9 +435,7 @@ pub unsafe fn set_integer<M: Model>(
     let call = Call::SetInteger;
     // SAFETY: forwarded contract.
     unsafe {
-        guarded::<M>(c, call, |inst| {
-            inst.set_integer(slice(vr, nvr, call, "vr")?, slice(value, nvr, call, "value")?)
-        })
+        guarded::<M>(c, call, |inst| inst.set_integer(slice(vr, nvr, call, "vr")?, slice(value, nvr, call, "value")?))
     }
 }
 
@@ -638,7 +634,8 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
                 return Err(format!("{}: FMUstate is NULL", call.name()));
             }
             let data = slice(bytes as *const u8, size, call, "serializedState")?;
-            let snapshot = fmustate::deserialize::<M>(guid::<M>(), data).map_err(|e| format!("{}: {e}", call.name()))?;
+            let snapshot =
+                fmustate::deserialize::<M>(guid::<M>(), data).map_err(|e| format!("{}: {e}", call.name()))?;
             let existing = *state;
             if existing.is_null() {
                 let p = Box::into_raw(Box::new(Handle { guid: guid::<M>(), snapshot }));

@@ -62,7 +62,13 @@ macro_rules! export_fmu {
                 // SAFETY: as above.
                 unsafe {
                     api::instantiate::<M>(
-                        instance_name, fmu_type, guid, resource_location, callbacks, visible, logging_on,
+                        instance_name,
+                        fmu_type,
+                        guid,
+                        resource_location,
+                        callbacks,
+                        visible,
+                        logging_on,
                     )
                 }
             }
@@ -88,7 +94,14 @@ macro_rules! export_fmu {
             ) -> fmi2Status {
                 // SAFETY: as above.
                 unsafe {
-                    api::setup_experiment::<M>(c, tolerance_defined, tolerance, start_time, stop_time_defined, stop_time)
+                    api::setup_experiment::<M>(
+                        c,
+                        tolerance_defined,
+                        tolerance,
+                        start_time,
+                        stop_time_defined,
+                        stop_time,
+                    )
                 }
             }
 
@@ -346,7 +359,9 @@ macro_rules! export_fmu {
                 no_set_fmu_state_prior: fmi2Boolean,
             ) -> fmi2Status {
                 // SAFETY: as above.
-                unsafe { api::do_step::<M>(c, current_communication_point, communication_step_size, no_set_fmu_state_prior) }
+                unsafe {
+                    api::do_step::<M>(c, current_communication_point, communication_step_size, no_set_fmu_state_prior)
+                }
             }
 
             /// # Safety

@@ -244,8 +244,7 @@ impl<M: Model> Instance<M> {
                 if e.item(x).is_some() {
                     Ok(())
                 } else {
-                    let items: Vec<String> =
-                        e.items.iter().map(|i| format!("{}={}", i.value, i.name)).collect();
+                    let items: Vec<String> = e.items.iter().map(|i| format!("{}={}", i.value, i.name)).collect();
                     Err(format!(
                         "{}: {} = {x} is not an item of enumeration {} ({})",
                         call.name(),
@@ -392,8 +391,7 @@ impl<M: Model> Instance<M> {
         match self.s.state {
             State::InitializationMode => {
                 if self.s.model_stale || self.s.model.is_none() {
-                    let m = M::new(&self.s.values, self.s.start_time)
-                        .map_err(|e| format!("{}: {e}", call.name()))?;
+                    let m = M::new(&self.s.values, self.s.start_time).map_err(|e| format!("{}: {e}", call.name()))?;
                     self.s.model = Some(m);
                     self.s.model_stale = false;
                 }
@@ -517,9 +515,7 @@ impl<M: Model> Instance<M> {
         }
         if let Some(stop) = self.s.stop_time {
             if end > stop && !time_eq(end, stop) {
-                return Err(format!(
-                    "{name}: a step from {t} s by {h} s ends at {end} s, past the stop time {stop} s"
-                ));
+                return Err(format!("{name}: a step from {t} s by {h} s ends at {end} s, past the stop time {stop} s"));
             }
         }
         let model = self.s.model.as_mut().expect("a model exists in StepComplete");

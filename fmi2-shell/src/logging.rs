@@ -43,11 +43,7 @@ unsafe impl Send for Logger {}
 impl Logger {
     /// `callbacks.logger` must be non-null; fmi2Instantiate checks it.
     pub fn new(callbacks: fmi2CallbackFunctions, instance_name: CString, on: bool) -> Self {
-        Logger {
-            callbacks,
-            instance_name,
-            categories: if on { Categories::ALL } else { Categories::NONE },
-        }
+        Logger { callbacks, instance_name, categories: if on { Categories::ALL } else { Categories::NONE } }
     }
 
     /// Errors and fatal errors are always reported, so that no misuse is silent.

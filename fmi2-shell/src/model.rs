@@ -21,19 +21,13 @@ impl Values {
     pub fn from_start(info: &ModelInfo) -> Self {
         use model_description::Kind;
         let n = info.variables.iter().map(|v| v.vr as usize + 1).max().unwrap_or(0);
-        let mut v = Values {
-            real: vec![0.0; n],
-            integer: vec![0; n],
-            boolean: vec![false; n],
-            string: vec![String::new(); n],
-        };
+        let mut v =
+            Values { real: vec![0.0; n], integer: vec![0; n], boolean: vec![false; n], string: vec![String::new(); n] };
         for var in info.variables {
             let i = var.vr as usize;
             match var.kind {
                 Kind::Real { start, .. } => v.real[i] = start.unwrap_or(0.0),
-                Kind::Integer { start, .. } | Kind::Enumeration { start, .. } => {
-                    v.integer[i] = start.unwrap_or(0)
-                }
+                Kind::Integer { start, .. } | Kind::Enumeration { start, .. } => v.integer[i] = start.unwrap_or(0),
                 Kind::Boolean { start } => v.boolean[i] = start.unwrap_or(false),
                 Kind::String { start } => v.string[i] = start.unwrap_or("").to_owned(),
             }

@@ -88,16 +88,19 @@ const fn mask(states: &[State]) -> u16 {
 }
 
 const ANY_BUT_FATAL: u16 = mask(&[
-    Instantiated, InitializationMode, StepComplete, StepInProgress, StepFailed, StepCanceled,
-    Terminated, Error,
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepInProgress,
+    StepFailed,
+    StepCanceled,
+    Terminated,
+    Error,
 ]);
 /// FreeInstance, Reset and the FMU-state functions (not while a step is in progress).
-const RESETTABLE: u16 = mask(&[
-    Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error,
-]);
-const GETTABLE: u16 = mask(&[
-    InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error,
-]);
+const RESETTABLE: u16 =
+    mask(&[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
+const GETTABLE: u16 = mask(&[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);
 const STATUS: u16 = mask(&[StepComplete, StepInProgress, StepFailed, StepCanceled, Terminated]);
 
 impl Call {
@@ -124,9 +127,7 @@ impl Call {
             | Call::DeSerializeFMUstate => RESETTABLE,
             Call::GetDirectionalDerivative => GETTABLE,
             Call::SetRealInputDerivatives => mask(&[Instantiated, InitializationMode, StepComplete]),
-            Call::GetRealOutputDerivatives => {
-                mask(&[StepComplete, StepFailed, StepCanceled, Terminated, Error])
-            }
+            Call::GetRealOutputDerivatives => mask(&[StepComplete, StepFailed, StepCanceled, Terminated, Error]),
             Call::DoStep => StepComplete.bit(),
             Call::CancelStep => StepInProgress.bit(),
             Call::GetStatus

@@ -121,7 +121,15 @@ impl<M: Model> Driver<M> {
         let g = CString::new(api::guid::<M>()).expect("no NUL in a GUID");
         // SAFETY: valid NUL-terminated strings and callbacks that live forever.
         let c = unsafe {
-            api::instantiate::<M>(n.as_ptr(), fmi2CoSimulation, g.as_ptr(), std::ptr::null(), &CALLBACKS.0, 0, logging_on as fmi2Boolean)
+            api::instantiate::<M>(
+                n.as_ptr(),
+                fmi2CoSimulation,
+                g.as_ptr(),
+                std::ptr::null(),
+                &CALLBACKS.0,
+                0,
+                logging_on as fmi2Boolean,
+            )
         };
         assert!(!c.is_null(), "fmi2Instantiate of {name} failed");
         Driver { c, name: name.into(), _model: PhantomData }

@@ -32,14 +32,34 @@ fn instantiate_refuses_wrong_guid_type_and_null_callbacks() {
     let wrong = CString::new("{00000000-0000-0000-0000-000000000000}").unwrap();
     // SAFETY: valid pointers or NULL, as each case says.
     unsafe {
-        assert!(api::instantiate::<Lag>(name.as_ptr(), fmi2CoSimulation, wrong.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
+        assert!(api::instantiate::<Lag>(name.as_ptr(), fmi2CoSimulation, wrong.as_ptr(), std::ptr::null(), &cb, 0, 0)
+            .is_null());
         assert!(last_message("bad").contains("fmuGUID"));
-        assert!(api::instantiate::<Lag>(name.as_ptr(), fmi2ModelExchange, good.as_ptr(), std::ptr::null(), &cb, 0, 0).is_null());
+        assert!(api::instantiate::<Lag>(name.as_ptr(), fmi2ModelExchange, good.as_ptr(), std::ptr::null(), &cb, 0, 0)
+            .is_null());
         assert!(last_message("bad").contains("fmuType = 0"));
-        assert!(api::instantiate::<Lag>(name.as_ptr(), fmi2CoSimulation, good.as_ptr(), std::ptr::null(), std::ptr::null(), 0, 0).is_null());
+        assert!(api::instantiate::<Lag>(
+            name.as_ptr(),
+            fmi2CoSimulation,
+            good.as_ptr(),
+            std::ptr::null(),
+            std::ptr::null(),
+            0,
+            0
+        )
+        .is_null());
         let mut no_logger = cb;
         no_logger.logger = None;
-        assert!(api::instantiate::<Lag>(name.as_ptr(), fmi2CoSimulation, good.as_ptr(), std::ptr::null(), &no_logger, 0, 0).is_null());
+        assert!(api::instantiate::<Lag>(
+            name.as_ptr(),
+            fmi2CoSimulation,
+            good.as_ptr(),
+            std::ptr::null(),
+            &no_logger,
+            0,
+            0
+        )
+        .is_null());
         // A NULL resource location is fine.
         let c = api::instantiate::<Lag>(name.as_ptr(), fmi2CoSimulation, good.as_ptr(), std::ptr::null(), &cb, 0, 0);
         assert!(!c.is_null());
@@ -73,7 +93,10 @@ fn the_state_table_matches_the_standard() {
         (Call::SetReal, &[Instantiated, InitializationMode, StepComplete]),
         (Call::GetReal, &[InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]),
         (Call::Reset, &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]),
-        (Call::FreeInstance, &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error, Fatal]),
+        (
+            Call::FreeInstance,
+            &[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error, Fatal],
+        ),
         (Call::GetStatus, &[StepComplete, StepInProgress, StepFailed, StepCanceled, Terminated]),
     ];
     for (call, states) in expect {
@@ -230,12 +253,20 @@ fn fmu_state_round_trips_bit_identically() {
             let mut bad = bytes.clone();
             bad[k] ^= 0x5a;
             let mut st3: fmi2FMUstate = std::ptr::null_mut();
-            assert_eq!(api::deserialize_fmu_state::<Lag>(b.c, bad.as_ptr(), size, &mut st3), fmi2Status::fmi2Error, "byte {k}");
+            assert_eq!(
+                api::deserialize_fmu_state::<Lag>(b.c, bad.as_ptr(), size, &mut st3),
+                fmi2Status::fmi2Error,
+                "byte {k}"
+            );
             api::simple::<Lag>(b.c, Call::Reset);
         }
         for n in [0, 1, 10, size - 1] {
             let mut st3: fmi2FMUstate = std::ptr::null_mut();
-            assert_eq!(api::deserialize_fmu_state::<Lag>(b.c, bytes.as_ptr(), n, &mut st3), fmi2Status::fmi2Error, "length {n}");
+            assert_eq!(
+                api::deserialize_fmu_state::<Lag>(b.c, bytes.as_ptr(), n, &mut st3),
+                fmi2Status::fmi2Error,
+                "length {n}"
+            );
             api::simple::<Lag>(b.c, Call::Reset);
         }
         // A pointer that is not a live state is refused without being touched.

@@ -4,10 +4,7 @@
 //! `dob_control::ControllerParams::from_preset(Preset::Tuned)`.
 
 use fmi2_shell::model_description::{
-    param, real,
-    Causality::*,
-    DefaultExperiment, EnumItem, EnumType, Kind, ModelInfo, Variability::*,
-    Variable,
+    param, real, Causality::*, DefaultExperiment, EnumItem, EnumType, Kind, ModelInfo, Variability::*, Variable,
 };
 
 // Inputs.
@@ -66,8 +63,6 @@ pub const REFERENCE_RAMP: u32 = 308;
 /// Values of the `ReferenceSource` enumeration.
 pub const SOURCE_EXTERNAL: i32 = 1;
 pub const SOURCE_BUILTIN: i32 = 2;
-
-
 
 const fn input(vr: u32, name: &'static str, unit: &'static str, description: &'static str) -> Variable {
     real(vr, name, unit, Some(0.0), Input, Continuous, description)

@@ -20,7 +20,8 @@ const STEPS: usize = 5000;
 
 const INPUTS: [u32; 3] = [PISTON_DISPLACEMENT, TABLE_ACCELERATION, CYLINDER_PRESSURE];
 /// What the runner reads at every step (the first feeds the plant).
-const OUTPUTS: [u32; 5] = [VALVE_COMMAND, DISPLACEMENT_REFERENCE, DISTURBANCE_ESTIMATE, DOB_COMMAND, ACCELERATION_REFERENCE_USED];
+const OUTPUTS: [u32; 5] =
+    [VALVE_COMMAND, DISPLACEMENT_REFERENCE, DISTURBANCE_ESTIMATE, DOB_COMMAND, ACCELERATION_REFERENCE_USED];
 
 fn ok(what: &str, s: fmi2Status) {
     assert_eq!(s, fmi2Status::fmi2OK, "{what}");

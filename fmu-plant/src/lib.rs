@@ -5,9 +5,7 @@ pub mod variables;
 
 use fmi2_shell::{Log, Model, Values};
 use serde::{Deserialize, Serialize};
-use table_physics::{
-    Accelerometer, BoucWen, EnergyDamage, Events, Limits, Plant, PlantConfig, PlantParams, Specimen,
-};
+use table_physics::{Accelerometer, BoucWen, EnergyDamage, Events, Limits, Plant, PlantConfig, PlantParams, Specimen};
 use variables::*;
 
 /// One doStep may cover at most this many internal steps (about 5.6 h at

@@ -4,10 +4,7 @@
 //! a removed one leaves a hole.
 
 use fmi2_shell::model_description::{
-    param, real,
-    Causality::*,
-    DefaultExperiment, EnumItem, EnumType, Kind, ModelInfo, Variability::*,
-    Variable,
+    param, real, Causality::*, DefaultExperiment, EnumItem, EnumType, Kind, ModelInfo, Variability::*, Variable,
 };
 use table_physics::{BOUC_WEN_DEFAULT, ENERGY_DAMAGE_DEFAULT, TABLE1};
 
@@ -83,9 +80,13 @@ pub const SPECIMEN_EXTERNAL: i32 = 5;
 pub const DEGRADING_TIME: i32 = 1;
 pub const DEGRADING_ENERGY: i32 = 2;
 
-
-
-const fn output(vr: u32, name: &'static str, unit: &'static str, deps: &'static [&'static str], description: &'static str) -> Variable {
+const fn output(
+    vr: u32,
+    name: &'static str,
+    unit: &'static str,
+    deps: &'static [&'static str],
+    description: &'static str,
+) -> Variable {
     let mut v = real(vr, name, unit, None, Output, Continuous, description);
     v.depends_on = Some(deps);
     v
@@ -231,7 +232,8 @@ pub static VARIABLES: &[Variable] = &[
 pub static INFO: ModelInfo = ModelInfo {
     model_name: "ShakingTable",
     model_identifier: "ShakingTable",
-    description: "Electro-hydraulic uni-axial shaking table with specimen (Iwasaki et al., IFAC 2005, eqs 1-7, Table 1)",
+    description:
+        "Electro-hydraulic uni-axial shaking table with specimen (Iwasaki et al., IFAC 2005, eqs 1-7, Table 1)",
     author: "shaketable project",
     version: env!("CARGO_PKG_VERSION"),
     default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 40.0, step_size: 2e-4 },

@@ -18,8 +18,14 @@ const WARM_UP: usize = 10;
 const STEPS: usize = 5000;
 
 /// What the runner reads at every step (the first three feed the controller).
-const OUTPUTS: [u32; 6] =
-    [PISTON_DISPLACEMENT, TABLE_ACCELERATION_SENSOR, CYLINDER_PRESSURE, TABLE_ACCELERATION, SPECIMEN_FORCE, TABLE_DISPLACEMENT];
+const OUTPUTS: [u32; 6] = [
+    PISTON_DISPLACEMENT,
+    TABLE_ACCELERATION_SENSOR,
+    CYLINDER_PRESSURE,
+    TABLE_ACCELERATION,
+    SPECIMEN_FORCE,
+    TABLE_DISPLACEMENT,
+];
 
 fn ok(what: &str, s: fmi2Status) {
     assert_eq!(s, fmi2Status::fmi2OK, "{what}");
@@ -95,7 +101,8 @@ fn the_energy_degrading_specimen_allocates_nothing() {
 #[test]
 fn a_step_longer_than_the_internal_step_allocates_nothing() {
     // 1 ms = five internal sub-steps, with a kink of the degrading stiffness inside one.
-    let p = plant("long steps", false, SPECIMEN_DEGRADING, &[(DEGRADING_T_START, 0.0105), (DEGRADING_T_END, 0.5)], None);
+    let p =
+        plant("long steps", false, SPECIMEN_DEGRADING, &[(DEGRADING_T_START, 0.0105), (DEGRADING_T_END, 0.5)], None);
     ok("warm-up", p.do_step(0.0, 1e-3));
     let ((), n) = allocations_in(|| {
         for k in 1..1000 {

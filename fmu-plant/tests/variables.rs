@@ -23,7 +23,7 @@ fn physics_errors_name_the_fmu_variable() {
     v.integer[SPECIMEN_MODEL as usize] = SPECIMEN_DEGRADING;
     v.real[DEGRADING_T_END as usize] = 1.0;
     let e = <fmu_plant::ShakingTable as fmi2_shell::Model>::new(&v, 0.0).err().unwrap();
-    assert!(e.starts_with("degrading_t_") , "{e}");
+    assert!(e.starts_with("degrading_t_"), "{e}");
     let mut v = Values::from_start(&INFO);
     v.real[NOISE_STD as usize] = -1.0;
     let e = <fmu_plant::ShakingTable as fmi2_shell::Model>::new(&v, 0.0).err().unwrap();

@@ -7,10 +7,7 @@
 //! outputs are 0. Value references are explicit and stable.
 
 use fmi2_shell::model_description::{
-    param, real,
-    Causality::*,
-    DefaultExperiment, EnumItem, EnumType, Kind, ModelInfo, Variability::*,
-    Variable,
+    param, real, Causality::*, DefaultExperiment, EnumItem, EnumType, Kind, ModelInfo, Variability::*, Variable,
 };
 pub use table_physics::MAX_STOREYS;
 use table_physics::{BOUC_WEN_DEFAULT, STOREY_6_6HZ};
@@ -67,13 +64,17 @@ pub const STOREY_LINEAR: i32 = 1;
 /// `StoreyModel.bouc_wen`.
 pub const STOREY_BOUC_WEN: i32 = 2;
 
-
-
 const fn input(vr: u32, name: &'static str, unit: &'static str, description: &'static str) -> Variable {
     real(vr, name, unit, Some(0.0), Input, Continuous, description)
 }
 
-const fn output(vr: u32, name: &'static str, unit: &'static str, deps: &'static [&'static str], description: &'static str) -> Variable {
+const fn output(
+    vr: u32,
+    name: &'static str,
+    unit: &'static str,
+    deps: &'static [&'static str],
+    description: &'static str,
+) -> Variable {
     let mut v = real(vr, name, unit, None, Output, Continuous, description);
     v.depends_on = Some(deps);
     v

@@ -114,10 +114,12 @@ fn three_fmu(h: f64, storey_model: i32) -> Trace {
 fn run(h: f64, mut step: impl FnMut(f64) -> (f64, f64)) -> Trace {
     let n = (T_END / h).round() as usize;
     let every = (2e-4 / h).round() as usize;
-    (0..n).filter_map(|k| {
-        let y = step(k as f64 * h);
-        (k % every == 0).then_some(y)
-    }).collect()
+    (0..n)
+        .filter_map(|k| {
+            let y = step(k as f64 * h);
+            (k % every == 0).then_some(y)
+        })
+        .collect()
 }
 
 /// NRMSE of the table acceleration and max |ΔD| / max |D| of `b` against `a`.
@@ -159,7 +161,9 @@ fn a_bouc_wen_storey_reproduces_the_built_in_bouc_wen_specimen() {
     let results: Vec<(f64, (f64, f64))> =
         [2e-4, 1e-4].iter().map(|&h| (h, compare(&two_fmu(h, BOUC_WEN), &three_fmu(h, 2)))).collect();
     for (h, (nrmse, dd)) in &results {
-        println!("bouc_wen, h = {h:e} s: 3 FMUs vs 2 FMUs: table acceleration NRMSE {nrmse:.3e}, max |dD|/max |D| {dd:.3e}");
+        println!(
+            "bouc_wen, h = {h:e} s: 3 FMUs vs 2 FMUs: table acceleration NRMSE {nrmse:.3e}, max |dD|/max |D| {dd:.3e}"
+        );
     }
     let (a, b) = (results[0].1, results[1].1);
     println!("  ratio at h/2: NRMSE {:.2}, dD {:.2}", a.0 / b.0, a.1 / b.1);

@@ -32,12 +32,7 @@ pub fn canonical_text(info: &ModelInfo) -> String {
     line(format_args!("fmi 2.0 model {:?} id {:?}", info.model_name, info.model_identifier));
     line(format_args!("description {:?} author {:?} version {:?}", info.description, info.author, info.version));
     let e = info.default_experiment;
-    line(format_args!(
-        "experiment {} {} {}",
-        r(Some(e.start_time)),
-        r(Some(e.stop_time)),
-        r(Some(e.step_size))
-    ));
+    line(format_args!("experiment {} {} {}", r(Some(e.start_time)), r(Some(e.stop_time)), r(Some(e.step_size))));
     for (n, d) in LOG_CATEGORIES {
         line(format_args!("log {n:?} {d:?}"));
     }
@@ -55,7 +50,9 @@ pub fn canonical_text(info: &ModelInfo) -> String {
         let kind = match v.kind {
             Kind::Real { unit, start, min, max } => {
                 // The unit's definition is part of the XML, so part of the interface.
-                let def = unit.and_then(units::unit).map(|u| (u.kg, u.m, u.s, u.a, u.k, u.mol, u.cd, u.rad, r(Some(u.factor))));
+                let def = unit
+                    .and_then(units::unit)
+                    .map(|u| (u.kg, u.m, u.s, u.a, u.k, u.mol, u.cd, u.rad, r(Some(u.factor))));
                 format!("Real {unit:?} {def:?} {} {} {}", r(start), r(min), r(max))
             }
             Kind::Integer { start, min, max } => format!("Integer {start:?} {min:?} {max:?}"),

@@ -5,9 +5,9 @@
 //! - [`xml`]: `modelDescription.xml` written from a table, and parsed back.
 //! - [`guid`]: the GUID, a hash of the table.
 
+pub mod guid;
 pub mod table;
 pub mod units;
 pub mod xml;
-pub mod guid;
 
 pub use table::*;

@@ -24,7 +24,8 @@ fn duplicate_name() {
 
 #[test]
 fn unknown_unit() {
-    let info = with_changed("K_b", |v| v.kind = Kind::Real { unit: Some("N/mm"), start: Some(1.0), min: None, max: None });
+    let info =
+        with_changed("K_b", |v| v.kind = Kind::Real { unit: Some("N/mm"), start: Some(1.0), min: None, max: None });
     let e = refused(&info);
     assert!(e.contains("K_b: unit \"N/mm\" is not defined"), "{e}");
 }
@@ -40,7 +41,8 @@ fn start_on_calculated_output() {
 
 #[test]
 fn missing_start_on_input_and_parameter() {
-    let info = with_changed("valve_command", |v| v.kind = Kind::Real { unit: Some("V"), start: None, min: None, max: None });
+    let info =
+        with_changed("valve_command", |v| v.kind = Kind::Real { unit: Some("V"), start: None, min: None, max: None });
     assert!(refused(&info).contains("valve_command: needs a start value"));
     let info = with_changed("noise_seed", |v| v.kind = Kind::Integer { start: None, min: None, max: None });
     assert!(refused(&info).contains("noise_seed: needs a start value"));
@@ -59,7 +61,8 @@ fn dependency_on_a_non_input() {
 
 #[test]
 fn enumeration_start_and_type() {
-    let info = with_changed("specimen_model", |v| v.kind = Kind::Enumeration { type_name: "SpecimenModel", start: Some(7) });
+    let info =
+        with_changed("specimen_model", |v| v.kind = Kind::Enumeration { type_name: "SpecimenModel", start: Some(7) });
     let e = refused(&info);
     assert!(e.contains("specimen_model: start 7 is not an item of SpecimenModel"), "{e}");
     let info = with_changed("specimen_model", |v| v.kind = Kind::Enumeration { type_name: "Nope", start: Some(1) });
@@ -68,9 +71,11 @@ fn enumeration_start_and_type() {
 
 #[test]
 fn range_and_finiteness() {
-    let info = with_changed("M_t", |v| v.kind = Kind::Real { unit: Some("kg"), start: Some(-1.0), min: Some(0.0), max: None });
+    let info =
+        with_changed("M_t", |v| v.kind = Kind::Real { unit: Some("kg"), start: Some(-1.0), min: Some(0.0), max: None });
     assert!(refused(&info).contains("M_t: start = -1 outside [min, max] = [0, -]"));
-    let info = with_changed("M_t", |v| v.kind = Kind::Real { unit: Some("kg"), start: Some(f64::NAN), min: None, max: None });
+    let info =
+        with_changed("M_t", |v| v.kind = Kind::Real { unit: Some("kg"), start: Some(f64::NAN), min: None, max: None });
     assert!(refused(&info).contains("M_t: start = NaN must be finite"));
     let info = with_changed("noise_seed", |v| v.kind = Kind::Integer { start: Some(1), min: Some(5), max: Some(2) });
     assert!(refused(&info).contains("noise_seed: min = 5 > max = 2"));

@@ -120,7 +120,8 @@ fn model_structure_indices_and_dependencies() {
     assert_eq!(outs[2].dependencies.as_deref(), Some("2 3"));
     assert_eq!(outs[2].dependencies_kind.as_deref(), Some("dependent dependent"));
     // InitialUnknowns: calculated outputs and calculated parameters; not the exact output.
-    let init: Vec<u32> = p.model_structure.initial_unknowns.as_ref().unwrap().unknowns.iter().map(|u| u.index).collect();
+    let init: Vec<u32> =
+        p.model_structure.initial_unknowns.as_ref().unwrap().unknowns.iter().map(|u| u.index).collect();
     assert_eq!(init, [4, 5, 6, 14, 19]);
     assert!(p.model_structure.derivatives.is_none());
     let v = p.variable_by_index(outs[2].index).unwrap();

@@ -39,9 +39,7 @@ pub fn workspace() -> Result<Workspace, String> {
     }
     let meta: serde_json::Value =
         serde_json::from_slice(&out.stdout).map_err(|e| format!("cargo metadata printed no JSON: {e}"))?;
-    let path = |key: &str| {
-        meta[key].as_str().map(PathBuf::from).ok_or_else(|| format!("cargo metadata has no {key}"))
-    };
+    let path = |key: &str| meta[key].as_str().map(PathBuf::from).ok_or_else(|| format!("cargo metadata has no {key}"));
     Ok(Workspace { root: path("workspace_root")?, target_dir: path("target_directory")? })
 }
 

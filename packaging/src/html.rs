@@ -4,7 +4,8 @@
 use model_description::xml::{format_real, ParsedDescription, ScalarVariable};
 use std::fmt::Write;
 
-const CSS: &str = "body{font-family:system-ui,sans-serif;max-width:72em;margin:2em auto;padding:0 1em;line-height:1.45;color:#222}
+const CSS: &str =
+    "body{font-family:system-ui,sans-serif;max-width:72em;margin:2em auto;padding:0 1em;line-height:1.45;color:#222}
 h1,h2,h3{line-height:1.2}code,pre{font-family:ui-monospace,monospace;font-size:90%}
 pre{background:#f5f5f5;padding:.8em;overflow-x:auto;border-radius:4px}
 table{border-collapse:collapse;width:100%;margin:.5em 0 1.5em;font-size:90%}
@@ -52,7 +53,9 @@ pub fn index_html(md: &ParsedDescription, fragment: Option<&str>) -> String {
     // The fragment brings its own <h2> sections.
     match fragment {
         Some(f) => h.push_str(f),
-        None => h.push_str("<h2>Model</h2>\n<p class=\"note\">No model documentation was written for this FMU (doc/model.html).</p>\n"),
+        None => h.push_str(
+            "<h2>Model</h2>\n<p class=\"note\">No model documentation was written for this FMU (doc/model.html).</p>\n",
+        ),
     }
     variables_section(&mut h, md);
     types_section(&mut h, md);
@@ -141,7 +144,13 @@ impl Typed {
     fn of(md: &ParsedDescription, v: &ScalarVariable) -> Typed {
         let r = |x: Option<f64>| x.map(format_real).unwrap_or_default();
         let i = |x: Option<i32>| x.map(|x| x.to_string()).unwrap_or_default();
-        let mut t = Typed { type_name: String::new(), unit: String::new(), start: String::new(), min: String::new(), max: String::new() };
+        let mut t = Typed {
+            type_name: String::new(),
+            unit: String::new(),
+            start: String::new(),
+            min: String::new(),
+            max: String::new(),
+        };
         if let Some(x) = &v.real {
             t.type_name = "Real".into();
             t.unit = x.unit.clone().unwrap_or_default();
@@ -158,7 +167,8 @@ impl Typed {
         } else if let Some(x) = &v.enumeration {
             t.type_name = format!("Enumeration <a href=\"#type-{0}\">{0}</a>", esc(&x.declared_type));
             let items = md.enumeration(&x.declared_type).and_then(|s| s.enumeration.as_ref());
-            let item_name = |value: i32| items.and_then(|e| e.items.iter().find(|it| it.value == value)).map(|it| it.name.clone());
+            let item_name =
+                |value: i32| items.and_then(|e| e.items.iter().find(|it| it.value == value)).map(|it| it.name.clone());
             t.start = x
                 .start
                 .map(|s| item_name(s).map_or(s.to_string(), |n| format!("{s} ({})", esc(&n))))
@@ -198,7 +208,8 @@ fn fmpy_section(h: &mut String, md: &ParsedDescription) {
     let id = md.model_identifier().unwrap_or("model");
     let vars = &md.model_variables.variables;
     let of = |c: &'static str| vars.iter().filter(move |v| v.causality.as_deref() == Some(c));
-    let real_params: Vec<&ScalarVariable> = of("parameter").filter(|v| v.real.as_ref().is_some_and(|r| r.start.is_some())).take(2).collect();
+    let real_params: Vec<&ScalarVariable> =
+        of("parameter").filter(|v| v.real.as_ref().is_some_and(|r| r.start.is_some())).take(2).collect();
     let outputs: Vec<&str> = of("output").filter(|v| v.real.is_some()).take(3).map(|v| v.name.as_str()).collect();
     let input = of("input").find(|v| v.real.is_some()).map(|v| v.name.as_str());
     let e = md.default_experiment.as_ref();

@@ -64,7 +64,8 @@ pub fn unpack(model_identifier: &str) -> Result<&'static Unpacked, String> {
     fmi_rs::zip::extract_zip_archive(&fmu, &dir).map_err(|e| format!("cannot unzip {}: {e:?}", fmu.display()))?;
     let description = ModelDescription::from_path(&dir.join("modelDescription.xml"))
         .map_err(|e| format!("cannot read the modelDescription.xml of {}: {e:?}", fmu.display()))?;
-    let u: &'static Unpacked = Box::leak(Box::new(Unpacked { dir, description, model_identifier: model_identifier.into() }));
+    let u: &'static Unpacked =
+        Box::leak(Box::new(Unpacked { dir, description, model_identifier: model_identifier.into() }));
     c.push(u);
     Ok(u)
 }

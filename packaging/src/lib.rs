@@ -83,5 +83,11 @@ pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate) -> Result<Packaged, Vec<St
     std::fs::create_dir_all(&dir).map_err(|e| one(format!("{}: {e}", dir.display())))?;
     let path = dir.join(format!("{}.fmu", fmu.model_identifier));
     std::fs::write(&path, &zip).map_err(|e| one(format!("{}: {e}", path.display())))?;
-    Ok(Packaged { path, size: zip.len(), guid: md.guid.clone(), variables: md.model_variables.variables.len(), values_read })
+    Ok(Packaged {
+        path,
+        size: zip.len(),
+        guid: md.guid.clone(),
+        variables: md.model_variables.variables.len(),
+        values_read,
+    })
 }

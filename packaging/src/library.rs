@@ -72,7 +72,14 @@ struct CallbackFunctions {
 
 extern "C" {
     /// In `logger.c`: formats the message and prints it to stderr.
-    fn packaging_logger(env: *mut c_void, instance: *const c_char, status: Status, category: *const c_char, message: *const c_char, ...);
+    fn packaging_logger(
+        env: *mut c_void,
+        instance: *const c_char,
+        status: Status,
+        category: *const c_char,
+        message: *const c_char,
+        ...
+    );
     fn calloc(n: usize, size: usize) -> *mut c_void;
     fn free(p: *mut c_void);
 }
@@ -89,7 +96,8 @@ impl FmuLibrary {
         // SAFETY: loading runs the library's initialisers. These are our own FMU
         // crates, built from this workspace moments ago; they have none beyond
         // what the Rust runtime sets up.
-        let lib = unsafe { libloading::Library::new(path) }.map_err(|e| format!("cannot load {}: {e}", path.display()))?;
+        let lib =
+            unsafe { libloading::Library::new(path) }.map_err(|e| format!("cannot load {}: {e}", path.display()))?;
         Ok(FmuLibrary { lib, path: path.to_owned() })
     }
 
@@ -153,7 +161,15 @@ impl FmuLibrary {
 struct Api {
     get_types_platform: unsafe extern "C" fn() -> *const c_char,
     get_version: unsafe extern "C" fn() -> *const c_char,
-    instantiate: unsafe extern "C" fn(*const c_char, i32, *const c_char, *const c_char, *const CallbackFunctions, i32, i32) -> Component,
+    instantiate: unsafe extern "C" fn(
+        *const c_char,
+        i32,
+        *const c_char,
+        *const c_char,
+        *const CallbackFunctions,
+        i32,
+        i32,
+    ) -> Component,
     free_instance: unsafe extern "C" fn(Component),
     setup_experiment: unsafe extern "C" fn(Component, i32, f64, f64, i32, f64) -> Status,
     enter_initialization_mode: unsafe extern "C" fn(Component) -> Status,
@@ -218,9 +234,12 @@ impl Probe<'_> {
     fn run(&mut self, md: &ParsedDescription) {
         let api = self.api;
         // SAFETY: both return static NUL-terminated strings (FMI 2.0 §2.1.4).
-        let (platform, version) = unsafe { (CStr::from_ptr((api.get_types_platform)()), CStr::from_ptr((api.get_version)())) };
+        let (platform, version) =
+            unsafe { (CStr::from_ptr((api.get_types_platform)()), CStr::from_ptr((api.get_version)())) };
         if platform.to_bytes() != b"default" || version.to_bytes() != b"2.0" {
-            self.problems.push(format!("fmi2GetTypesPlatform/fmi2GetVersion = {platform:?}/{version:?}, expected \"default\"/\"2.0\""));
+            self.problems.push(format!(
+                "fmi2GetTypesPlatform/fmi2GetVersion = {platform:?}/{version:?}, expected \"default\"/\"2.0\""
+            ));
         }
         let callbacks = CallbackFunctions {
             logger: Some(packaging_logger),
@@ -235,7 +254,9 @@ impl Probe<'_> {
             // SAFETY: all pointers are valid NUL-terminated strings or the callbacks
             // struct, and outlive the instance (they live until `run` returns, after
             // fmi2FreeInstance).
-            unsafe { (api.instantiate)(name.as_ptr(), CO_SIMULATION, guid.as_ptr(), resources.as_ptr(), &callbacks, 0, 0) }
+            unsafe {
+                (api.instantiate)(name.as_ptr(), CO_SIMULATION, guid.as_ptr(), resources.as_ptr(), &callbacks, 0, 0)
+            }
         };
 
         eprintln!("    (a wrong GUID must be refused; an error message from the FMU is expected here)");

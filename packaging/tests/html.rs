@@ -113,7 +113,11 @@ fn fragment_is_inserted_before_the_tables() {
 fn every_variable_has_a_row_with_its_attributes() {
     let h = page(None);
     for v in VARS {
-        assert!(h.contains(&format!("<tr><td><code>{}</code></td><td class=\"num\">{}</td>", v.name, v.vr)), "{}", v.name);
+        assert!(
+            h.contains(&format!("<tr><td><code>{}</code></td><td class=\"num\">{}</td>", v.name, v.vr)),
+            "{}",
+            v.name
+        );
         assert!(h.contains(&esc(v.description)), "{}", v.name);
     }
     for heading in ["<h3>Inputs</h3>", "<h3>Outputs</h3>", "<h3>Parameters</h3>"] {
@@ -122,7 +126,9 @@ fn every_variable_has_a_row_with_its_attributes() {
     assert!(!h.contains("<h3>Local variables</h3>"));
     assert!(h.contains("<td>V/m</td><td class=\"num\">160</td><td class=\"num\">0</td>"));
     assert!(h.contains("<td class=\"num\">0.0002</td>"));
-    assert!(h.contains("V_e, eq. (19) &lt;direct&gt; <em>Direct feedthrough from <code>acceleration_reference</code>.</em>"));
+    assert!(h.contains(
+        "V_e, eq. (19) &lt;direct&gt; <em>Direct feedthrough from <code>acceleration_reference</code>.</em>"
+    ));
     assert!(h.contains("Enumeration <a href=\"#type-ReferenceSource\">ReferenceSource</a>"));
     assert!(h.contains("<td class=\"num\">2 (builtin)</td>"));
     assert!(h.contains("<h3 id=\"type-ReferenceSource\">ReferenceSource</h3>"));

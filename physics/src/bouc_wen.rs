@@ -75,13 +75,7 @@ pub struct BoucWen {
 /// force (1 − α) K u_y = 1.8 kN against the linear 3.3 kN RMS reaction.
 /// α = 0.1, β = γ = 0.5, n = 1 are the usual textbook values (Wen 1976;
 /// Ismail et al. 2009 §6): elastic unloading, smooth yield.
-pub const BOUC_WEN_DEFAULT: BoucWen = BoucWen {
-    alpha: 0.1,
-    yield_displacement: 2e-3,
-    beta: 0.5,
-    gamma: 0.5,
-    n: 1.0,
-};
+pub const BOUC_WEN_DEFAULT: BoucWen = BoucWen { alpha: 0.1, yield_displacement: 2e-3, beta: 0.5, gamma: 0.5, n: 1.0 };
 
 impl Default for BoucWen {
     /// [`BOUC_WEN_DEFAULT`].

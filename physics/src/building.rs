@@ -111,7 +111,8 @@ impl Building {
             };
             k / (s[i].mass * s[j].mass).sqrt()
         });
-        let mut w: Vec<f64> = km.symmetric_eigenvalues().iter().map(|l| l.max(0.0).sqrt() / std::f64::consts::TAU).collect();
+        let mut w: Vec<f64> =
+            km.symmetric_eigenvalues().iter().map(|l| l.max(0.0).sqrt() / std::f64::consts::TAU).collect();
         w.sort_by(f64::total_cmp);
         w
     }
@@ -226,7 +227,11 @@ impl ShearBuilding {
         if !(t.is_finite() && h.is_finite() && h >= 0.0) {
             return Err(format!("step from t = {t} s by h = {h} s: both must be finite, h >= 0"));
         }
-        for (name, v) in [("table_displacement", base.displacement), ("table_velocity", base.velocity), ("table_acceleration", base.acceleration)] {
+        for (name, v) in [
+            ("table_displacement", base.displacement),
+            ("table_velocity", base.velocity),
+            ("table_acceleration", base.acceleration),
+        ] {
             finite(name, v, "")?;
         }
         // A state restored from bytes (FMU state) has no model yet and may carry
@@ -281,7 +286,8 @@ impl ShearBuilding {
         let n = s.len();
         let mut o = BuildingOutputs::default();
         for (i, st) in s.iter().enumerate() {
-            let (below, below_v) = if i == 0 { (base.displacement, base.velocity) } else { (self.x[i - 1], self.xd[i - 1]) };
+            let (below, below_v) =
+                if i == 0 { (base.displacement, base.velocity) } else { (self.x[i - 1], self.xd[i - 1]) };
             let (d, v) = (self.x[i] - below, self.xd[i] - below_v);
             let mut f = st.stiffness * d + st.damping * v;
             if let Some(law) = &st.hysteresis {

@@ -166,12 +166,18 @@ impl Disc {
             aug[(o + 1, o)] = 1.0;
         }
         let e = aug.exp();
-        let col = |c: usize| -> BVec { BVec::from_fn(|p, _| if p < n || (M..M + n).contains(&p) { e[(idx(p), c)] } else { 0.0 }) };
+        let col = |c: usize| -> BVec {
+            BVec::from_fn(|p, _| if p < n || (M..M + n).contains(&p) { e[(idx(p), c)] } else { 0.0 })
+        };
         let mut d = Disc {
             h,
             phi: BMat::from_fn(|r, c| {
                 let ok = |p: usize| p < n || (M..M + n).contains(&p);
-                if ok(r) && ok(c) { e[(idx(r), idx(c))] } else { 0.0 }
+                if ok(r) && ok(c) {
+                    e[(idx(r), idx(c))]
+                } else {
+                    0.0
+                }
             }),
             g_a: col(ns),
             h00: [BVec::zeros(); M],

@@ -38,10 +38,7 @@ pub struct EnergyDamage {
 /// 0.653, so the fully damaged 6.55 Hz specimen ends at 3.86 Hz as in
 /// SPEC §5; E_ref = 20 J, against the 35 J (no DOB) and 96 J (DOB) that the
 /// linear 6.6 Hz specimen's damper dissipates over the 40 s SPEC §4 test.
-pub const ENERGY_DAMAGE_DEFAULT: EnergyDamage = EnergyDamage {
-    energy_ref: 20.0,
-    damage_max: 0.653,
-};
+pub const ENERGY_DAMAGE_DEFAULT: EnergyDamage = EnergyDamage { energy_ref: 20.0, damage_max: 0.653 };
 
 impl Default for EnergyDamage {
     /// [`ENERGY_DAMAGE_DEFAULT`].

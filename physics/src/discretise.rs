@@ -86,9 +86,7 @@ pub(crate) fn canonical(h: f64) -> f64 {
 /// Balances `m` by a diagonal similarity of powers of two (Parlett-Reinsch, as
 /// LAPACK's gebal without permutations): returns (D⁻¹ M D, diag D). Exact in
 /// floating point; needed because A's entries span 1e-5 .. 1e13.
-pub(crate) fn balance<const K: usize>(
-    m: &SMatrix<f64, K, K>,
-) -> (SMatrix<f64, K, K>, SMatrix<f64, K, 1>) {
+pub(crate) fn balance<const K: usize>(m: &SMatrix<f64, K, K>) -> (SMatrix<f64, K, K>, SMatrix<f64, K, 1>) {
     let mut a = *m;
     let mut d = SMatrix::<f64, K, 1>::repeat(1.0);
     loop {
@@ -142,4 +140,3 @@ fn expm(m: &SMatrix<f64, NA, NA>) -> SMatrix<f64, NA, NA> {
     }
     e
 }
-

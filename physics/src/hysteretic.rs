@@ -189,7 +189,15 @@ impl Law {
             Law::Inactive => Eval::default(),
             Law::BoucWen { kappa, law } => {
                 let (wd, wdd, z, zd) = law.rates(k, e, sign(up[0]), sign(up[1]));
-                Eval { f: kappa * e, fd: kappa * wd, fdd: kappa * wdd, rate: wd, rate2: wdd, s: [k.v, z], sd: [k.a, zd] }
+                Eval {
+                    f: kappa * e,
+                    fd: kappa * wd,
+                    fdd: kappa * wdd,
+                    rate: wd,
+                    rate2: wdd,
+                    s: [k.v, z],
+                    sd: [k.a, zd],
+                }
             }
             Law::Damage { k0, c, law } => {
                 let (d, dd) = (l.d, l.dd);

@@ -67,9 +67,9 @@
 //! ```
 
 mod bouc_wen;
-mod cache;
 mod building;
 mod building_step;
+mod cache;
 mod damage;
 mod discretise;
 mod hysteretic;
@@ -84,19 +84,18 @@ mod taylor;
 
 pub use bouc_wen::{BoucWen, BoucWenSpring, BOUC_WEN_DEFAULT};
 pub use building::{
-    BaseMotion, Building, BuildingOutputs, ShearBuilding, Storey, BUILDING_MAX_INTERNAL_STEP, MAX_STOREYS,
-    STOREY_6_6HZ,
+    BaseMotion, Building, BuildingOutputs, ShearBuilding, Storey, BUILDING_MAX_INTERNAL_STEP, MAX_STOREYS, STOREY_6_6HZ,
 };
 pub use damage::{EnergyDamage, ENERGY_DAMAGE_DEFAULT};
 pub use model::{
-    coupling_mode, modes, oil_column_mode, oil_column_stiffness, rigid_oil_column_frequency,
-    steady_piston_velocity, two_mass_frequencies, LinearModel, Mode,
+    coupling_mode, modes, oil_column_mode, oil_column_stiffness, rigid_oil_column_frequency, steady_piston_velocity,
+    two_mass_frequencies, LinearModel, Mode,
 };
 pub use params::{Limits, PlantParams, TABLE1};
 pub use plant::{Plant, PlantConfig, DEFAULT_MAX_INTERNAL_STEP};
 pub use report::{Events, Outputs, StepReport, StrokeCrossing};
 pub use sensor::{standard_normal, Accelerometer};
 pub use specimen::{
-    specimen_frequency, specimen_stiffness, LinearSpecimen, Specimen, DEGRADING_SCENARIO,
-    SPECIMEN_13_2HZ, SPECIMEN_3_9HZ, SPECIMEN_6_6HZ,
+    specimen_frequency, specimen_stiffness, LinearSpecimen, Specimen, DEGRADING_SCENARIO, SPECIMEN_13_2HZ,
+    SPECIMEN_3_9HZ, SPECIMEN_6_6HZ,
 };

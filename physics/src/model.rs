@@ -72,10 +72,7 @@ impl LinearModel {
         a[(DQ_V, Q_V)] = -w2;
         a[(DQ_V, DQ_V)] = -2.0 * p.zeta_sv * p.omega_sv;
         // Eq (2): K_a Ṗ_m = q_v − C_al P_m − A_a Ẏ_p.
-        a.set_row(
-            P_M,
-            &((e(Q_V) - e(P_M) * p.c_al - (e(V_T) + e(V_J)) * p.a_a) / p.k_a),
-        );
+        a.set_row(P_M, &((e(Q_V) - e(P_M) * p.c_al - (e(V_T) + e(V_J)) * p.a_a) / p.k_a));
         a[(Y_T, V_T)] = 1.0;
         a.set_row(V_T, &acc_t);
         a[(E_J, V_J)] = 1.0;

@@ -95,10 +95,7 @@ pub struct Limits {
 
 impl Default for Limits {
     fn default() -> Self {
-        Limits {
-            valve_command_max: 10.0,
-            stroke_max: 0.25,
-        }
+        Limits { valve_command_max: 10.0, stroke_max: 0.25 }
     }
 }
 

@@ -201,9 +201,7 @@ impl Plant {
         let d = match *s {
             Specimen::None => 0.0,
             Specimen::External => external_force,
-            Specimen::BoucWen { law, .. } => {
-                s.damping() * x[V_B] + k_b * x[E_B] + (1.0 - law.alpha) * k_b * e
-            }
+            Specimen::BoucWen { law, .. } => s.damping() * x[V_B] + k_b * x[E_B] + (1.0 - law.alpha) * k_b * e,
             Specimen::EnergyDegrading { .. } => s.damping() * x[V_B] + k_b * (1.0 - self.damage()) * x[E_B],
             _ => s.damping() * x[V_B] + k_b * x[E_B],
         };
@@ -218,11 +216,7 @@ impl Plant {
             _ => (k_b, 0.0, 0.0, 0.0),
         };
         let a_t = (n_t - d) / p.m_t;
-        let (y_z, v_z) = if s.has_states() {
-            (x[Y_T] - x[E_B], x[V_T] - x[V_B])
-        } else {
-            (0.0, 0.0)
-        };
+        let (y_z, v_z) = if s.has_states() { (x[Y_T] - x[E_B], x[V_T] - x[V_B]) } else { (0.0, 0.0) };
         Outputs {
             table_displacement: x[Y_T],
             table_velocity: x[V_T],
@@ -303,9 +297,7 @@ impl Plant {
         let n = if len <= self.max_step { 1.0 } else { ((len / self.max_step) - 1e-9).ceil().max(1.0) };
         let hs = len / n;
         let n = n as u64;
-        let model = self
-            .model
-            .get_or_insert_with(|| LinearModel::new(&self.cfg.params, &self.cfg.specimen));
+        let model = self.model.get_or_insert_with(|| LinearModel::new(&self.cfg.params, &self.cfg.specimen));
         let stroke = self.cfg.limits.stroke_max;
         let law = self.cfg.specimen.law();
         for i in 0..n {
@@ -331,10 +323,7 @@ impl Plant {
             let beyond = y_p.abs() > stroke;
             if beyond && !self.beyond_stroke && rep.stroke_crossing.is_none() {
                 rep.events.insert(Events::STROKE_CROSSED);
-                rep.stroke_crossing = Some(StrokeCrossing {
-                    time: ta + hs,
-                    piston_displacement: y_p,
-                });
+                rep.stroke_crossing = Some(StrokeCrossing { time: ta + hs, piston_displacement: y_p });
             }
             self.beyond_stroke = beyond;
         }

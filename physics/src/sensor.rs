@@ -32,13 +32,7 @@ pub struct Accelerometer {
 
 impl Default for Accelerometer {
     fn default() -> Self {
-        Accelerometer {
-            noise_std: 0.0,
-            noise_sample_period: 2e-4,
-            seed: 0,
-            drift_offset: 0.0,
-            drift_rate: 0.0,
-        }
+        Accelerometer { noise_std: 0.0, noise_sample_period: 2e-4, seed: 0, drift_offset: 0.0, drift_rate: 0.0 }
     }
 }
 

@@ -93,11 +93,7 @@ pub struct LinearSpecimen {
 impl LinearSpecimen {
     /// The corresponding [`Specimen::Linear`].
     pub const fn specimen(self) -> Specimen {
-        Specimen::Linear {
-            m_b: self.m_b,
-            k_b: self.k_b,
-            c_b: self.c_b,
-        }
+        Specimen::Linear { m_b: self.m_b, k_b: self.k_b, c_b: self.c_b }
     }
 
     /// Natural frequency √(K_b/M_b)/2π \[Hz\].
@@ -114,41 +110,23 @@ impl From<LinearSpecimen> for Specimen {
 
 /// Specimen 1 of Table 1: M_b1, K_b1 = 3.47e5 N/m, C_b1 = 28.61 N·s/m;
 /// 3.860 Hz, damping ratio 0.001. The paper's "3.9 Hz" specimen (Fig. 7).
-pub const SPECIMEN_3_9HZ: LinearSpecimen = LinearSpecimen {
-    m_b: 590.0,
-    k_b: 3.47e5,
-    c_b: 28.61,
-};
+pub const SPECIMEN_3_9HZ: LinearSpecimen = LinearSpecimen { m_b: 590.0, k_b: 3.47e5, c_b: 28.61 };
 
 /// Specimen 2 of Table 1: M_b2, C_b2 = 48.71 N·s/m, with K_b2 = 1.00e6 N/m as
 /// read in SPEC.md §1 (printed 1.00e8); 6.552 Hz, damping ratio 0.001.
 /// The paper's "6.6 Hz" specimen (Figs. 5 and 8).
-pub const SPECIMEN_6_6HZ: LinearSpecimen = LinearSpecimen {
-    m_b: 590.0,
-    k_b: 1.00e6,
-    c_b: 48.71,
-};
+pub const SPECIMEN_6_6HZ: LinearSpecimen = LinearSpecimen { m_b: 590.0, k_b: 1.00e6, c_b: 48.71 };
 
 /// Specimen 3 of Table 1: M_b3, C_b3 = 97.86 N·s/m, with K_b3 = 4.06e6 N/m as
 /// read in SPEC.md §1 (printed 4.06e8); 13.203 Hz, damping ratio 0.001.
-pub const SPECIMEN_13_2HZ: LinearSpecimen = LinearSpecimen {
-    m_b: 590.0,
-    k_b: 4.06e6,
-    c_b: 97.86,
-};
+pub const SPECIMEN_13_2HZ: LinearSpecimen = LinearSpecimen { m_b: 590.0, k_b: 4.06e6, c_b: 97.86 };
 
 /// The degrading specimen of SPEC §5: 6.55 Hz → 3.86 Hz between 8 s and 32 s,
 /// M_b = 590 kg. C_b = 48.71 N·s/m is specimen 2's damping, i.e. a damping
 /// ratio C_b/(2 M_b ω_n) of 0.0010 at 6.55 Hz rising to 0.0017 at 3.86 Hz
 /// (a damaged specimen is not less damped).
-pub const DEGRADING_SCENARIO: Specimen = Specimen::Degrading {
-    m_b: 590.0,
-    c_b: 48.71,
-    f_start: 6.55,
-    f_end: 3.86,
-    t_start: 8.0,
-    t_end: 32.0,
-};
+pub const DEGRADING_SCENARIO: Specimen =
+    Specimen::Degrading { m_b: 590.0, c_b: 48.71, f_start: 6.55, f_end: 3.86, t_start: 8.0, t_end: 32.0 };
 
 /// Natural frequency √(K_b/M_b)/2π \[Hz\] of a specimen on a fixed base.
 pub fn specimen_frequency(m_b: f64, k_b: f64) -> f64 {
@@ -192,14 +170,7 @@ impl Specimen {
                 positive("K_b", k_b, "N/m")?;
                 non_negative("C_b", c_b, "N.s/m")
             }
-            Specimen::Degrading {
-                m_b,
-                c_b,
-                f_start,
-                f_end,
-                t_start,
-                t_end,
-            } => {
+            Specimen::Degrading { m_b, c_b, f_start, f_end, t_start, t_end } => {
                 positive("M_b", m_b, "kg")?;
                 non_negative("C_b", c_b, "N.s/m")?;
                 positive("f_start", f_start, "Hz")?;
@@ -274,9 +245,7 @@ impl Specimen {
     /// degrading specimen.
     pub(crate) fn reference_stiffness(&self) -> f64 {
         match *self {
-            Specimen::Linear { k_b, .. }
-            | Specimen::BoucWen { k_b, .. }
-            | Specimen::EnergyDegrading { k_b, .. } => k_b,
+            Specimen::Linear { k_b, .. } | Specimen::BoucWen { k_b, .. } | Specimen::EnergyDegrading { k_b, .. } => k_b,
             Specimen::Degrading { m_b, f_start, .. } => specimen_stiffness(m_b, f_start),
             Specimen::None | Specimen::External => 0.0,
         }
@@ -336,13 +305,7 @@ impl Specimen {
     /// (f_n(t), df_n/dt inside the window) of a degrading specimen.
     fn drift_frequency(&self, t: f64) -> (f64, f64) {
         match *self {
-            Specimen::Degrading {
-                f_start,
-                f_end,
-                t_start,
-                t_end,
-                ..
-            } => {
+            Specimen::Degrading { f_start, f_end, t_start, t_end, .. } => {
                 let rate = (f_end - f_start) / (t_end - t_start);
                 let f = if t <= t_start {
                     f_start

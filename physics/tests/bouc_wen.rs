@@ -165,7 +165,7 @@ fn converges_at_fourth_order_to_an_independent_reference() {
 
 #[test]
 fn dissipated_energy_matches_the_reference() {
-    // ∫ D u̇ dt over the run, trapezoid at 0.2 ms (ours) vs 0.05 ms (ours, 
+    // ∫ D u̇ dt over the run, trapezoid at 0.2 ms (ours) vs 0.05 ms (ours,
     // whose scheme error is 256× smaller): the difference is the trapezoid's.
     let gain = 5.0;
     let (_, w_coarse) = ours(specimen(LAW), 2e-4, gain);

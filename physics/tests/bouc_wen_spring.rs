@@ -75,8 +75,7 @@ fn loop_and_energy_match_the_closed_form_for_n_1() {
     // ∮ D dδ = ∮ (1 − α) K u_y z δ̇ dt + viscous, by Simpson over the samples.
     let h = 1.0 / F_HZ / per as f64;
     let f: Vec<f64> = last.iter().map(|&(t, zt)| (1.0 - N1.alpha) * K * U_Y * zt * sine(t)[1]).collect();
-    let simpson = h / 3.0
-        * (f[0] + f[per] + (1..per).map(|i| if i % 2 == 1 { 4.0 } else { 2.0 } * f[i]).sum::<f64>());
+    let simpson = h / 3.0 * (f[0] + f[per] + (1..per).map(|i| if i % 2 == 1 { 4.0 } else { 2.0 } * f[i]).sum::<f64>());
     println!(
         "n = 1: z_a = {za:.9}; max |z - closed form| over the 4th loop {worst:.2e}; \
          hysteretic energy/cycle {simpson:.6} J vs closed form {e_hyst:.6} J (rel {:.2e}); viscous {e_visc:.4} J",

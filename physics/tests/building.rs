@@ -33,7 +33,11 @@ fn plant_run(steps: usize) -> Vec<(BaseMotion, f64)> {
     (0..steps)
         .map(|k| {
             let o = pl.outputs(0.0);
-            let m = BaseMotion { displacement: o.table_displacement, velocity: o.table_velocity, acceleration: o.table_acceleration };
+            let m = BaseMotion {
+                displacement: o.table_displacement,
+                velocity: o.table_velocity,
+                acceleration: o.table_acceleration,
+            };
             let t = k as f64 * 2e-4;
             pl.step(t, 2e-4, 3.0 * command(t), 0.0);
             (m, o.specimen_force)
@@ -56,7 +60,10 @@ fn one_storey_reproduces_the_plants_specimen() {
         peak = peak.max(d.abs());
         s.step(k as f64 * 2e-4, 2e-4, *m).unwrap();
     }
-    println!("one storey vs the plant's specimen over 2 s: max |dD| = {worst:.3e} N = {:.2e} of the peak {peak:.1} N", worst / peak);
+    println!(
+        "one storey vs the plant's specimen over 2 s: max |dD| = {worst:.3e} N = {:.2e} of the peak {peak:.1} N",
+        worst / peak
+    );
     // Measured 5.5e-8: what the quadratic misses of the table's motion over
     // a step (its jerk), filtered by the 6.6 Hz storey.
     assert!(worst < 1e-6 * peak);
@@ -126,8 +133,9 @@ fn reference(b: &Building, chunks: usize) -> Vec<f64> {
             shear[i] = law.alpha * st[i].stiffness * dr
                 + (1.0 - law.alpha) * st[i].stiffness * law.yield_displacement * z
                 + st[i].damping * dv;
-            d[2 * n + i] = (dv - law.beta * dv.abs() * z.abs().powf(law.n - 1.0) * z - law.gamma * dv * z.abs().powf(law.n))
-                / law.yield_displacement;
+            d[2 * n + i] =
+                (dv - law.beta * dv.abs() * z.abs().powf(law.n - 1.0) * z - law.gamma * dv * z.abs().powf(law.n))
+                    / law.yield_displacement;
         }
         for i in 0..n {
             d[i] = s[n + i];
@@ -211,10 +219,7 @@ fn bouc_wen_storeys_converge_at_fourth_order() {
     let chunks = 60;
     let r = reference(&b, chunks);
     let peak = r.iter().fold(0.0_f64, |m, d| m.max(d.abs()));
-    let drift_peak = run_building(&b, 10, chunks)
-        .iter()
-        .map(|o| o.storey_drift[0].abs() / 2.5e-4)
-        .fold(0.0, f64::max);
+    let drift_peak = run_building(&b, 10, chunks).iter().map(|o| o.storey_drift[0].abs() / 2.5e-4).fold(0.0, f64::max);
     let errs: Vec<f64> = [5, 10, 20, 40]
         .iter()
         .map(|&per| {
@@ -240,7 +245,9 @@ fn restored_building_continues_bit_for_bit() {
     // discretisation is keyed on a canonical length, so the deserialized
     // building (empty cache) computes exactly what the original does.
     let law = Some(BoucWen { alpha: 0.1, yield_displacement: 2.5e-4, beta: 0.5, gamma: 0.5, n: 1.0 });
-    let b = Building { storeys: vec![Storey { hysteresis: law, ..STOREY_6_6HZ }, Storey { hysteresis: law, ..STOREY_6_6HZ }] };
+    let b = Building {
+        storeys: vec![Storey { hysteresis: law, ..STOREY_6_6HZ }, Storey { hysteresis: law, ..STOREY_6_6HZ }],
+    };
     let run = plant_run(3000);
     let mut a = ShearBuilding::new(&b, 0.0, run[0].0).unwrap();
     let mut t = 0.0_f64;

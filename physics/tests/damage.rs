@@ -42,7 +42,8 @@ fn reference(dmg: &EnergyDamage) -> Vec<(Abs, f64)> {
         .map(|k| {
             let v = 5.0 * command(k as f64 * CHUNK);
             for _ in 0..n {
-                let add = |a: &[f64; 10], b: &[f64; 10], c: f64| -> [f64; 10] { std::array::from_fn(|i| a[i] + c * b[i]) };
+                let add =
+                    |a: &[f64; 10], b: &[f64; 10], c: f64| -> [f64; 10] { std::array::from_fn(|i| a[i] + c * b[i]) };
                 let k1 = rhs(&z, v);
                 let k2 = rhs(&add(&z, &k1, h / 2.0), v);
                 let k3 = rhs(&add(&z, &k2, h / 2.0), v);

@@ -3,20 +3,12 @@
 mod common;
 
 use common::{absolute, at_chunk_ends, command, rel_err, rk4, sci, Abs};
-use table_physics::{
-    specimen_frequency, Plant, PlantConfig, Specimen, DEGRADING_SCENARIO, SPECIMEN_6_6HZ, TABLE1,
-};
+use table_physics::{specimen_frequency, Plant, PlantConfig, Specimen, DEGRADING_SCENARIO, SPECIMEN_6_6HZ, TABLE1};
 
 /// The SPEC §5 drift squeezed into 0.5 s (50× faster than the scenario), so
 /// the time variation is strong and a fine reference stays cheap.
-const FAST: Specimen = Specimen::Degrading {
-    m_b: 590.0,
-    c_b: 48.71,
-    f_start: 6.55,
-    f_end: 3.86,
-    t_start: 0.1,
-    t_end: 0.6,
-};
+const FAST: Specimen =
+    Specimen::Degrading { m_b: 590.0, c_b: 48.71, f_start: 6.55, f_end: 3.86, t_start: 0.1, t_end: 0.6 };
 
 /// Command held over 10 ms chunks, so every step size below sees the same input.
 const CHUNK: f64 = 1e-2;
@@ -36,15 +28,7 @@ fn reference(spec: Specimen) -> Vec<Abs> {
         .map(|k| {
             for i in 0..n {
                 let t = (k * n + i) as f64 * h;
-                z = rk4(
-                    &TABLE1,
-                    &spec,
-                    t,
-                    &z,
-                    h,
-                    5.0 * command(k as f64 * CHUNK),
-                    0.0,
-                );
+                z = rk4(&TABLE1, &spec, t, &z, h, 5.0 * command(k as f64 * CHUNK), 0.0);
             }
             z
         })
@@ -56,10 +40,7 @@ fn degrading_scheme_converges() {
     let r = reference(FAST);
     let hs = [2.5e-3, 1.25e-3, 6.25e-4, 3.125e-4];
     let errs: Vec<f64> = hs.iter().map(|&h| rel_err(&r, &ours(FAST, h))).collect();
-    println!(
-        "degrading, error vs RK4(5 us) at h = 2.5/1.25/0.625/0.3125 ms: {}",
-        sci(&errs)
-    );
+    println!("degrading, error vs RK4(5 us) at h = 2.5/1.25/0.625/0.3125 ms: {}", sci(&errs));
     for w in errs.windows(2) {
         let ratio = w[0] / w[1];
         println!("  ratio {ratio:.2}");
@@ -75,10 +56,7 @@ fn degrading_scheme_converges() {
 /// drift) with the input held over 0.2 ms and internal steps of `h`.
 fn scenario_force(h: f64) -> Vec<f64> {
     let ts = 2e-4;
-    let cfg = PlantConfig {
-        specimen: DEGRADING_SCENARIO,
-        ..Default::default()
-    };
+    let cfg = PlantConfig { specimen: DEGRADING_SCENARIO, ..Default::default() };
     let mut pl = Plant::new(&cfg, 7.5).unwrap();
     pl.set_max_internal_step(h).unwrap();
     (0..125_000)
@@ -100,14 +78,8 @@ fn scenario_error_at_controller_period() {
     let coarse = scenario_force(2e-4);
     let fine = scenario_force(1e-4);
     let peak = fine.iter().fold(0.0_f64, |m, d| m.max(d.abs()));
-    let err = coarse
-        .iter()
-        .zip(&fine)
-        .fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
-    println!(
-        "SPEC 5 scenario: max |dD| / max |D| at 0.2 ms = {:.3e} (peak D = {peak:.1} N)",
-        err / peak
-    );
+    let err = coarse.iter().zip(&fine).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
+    println!("SPEC 5 scenario: max |dD| / max |D| at 0.2 ms = {:.3e} (peak D = {peak:.1} N)", err / peak);
     assert!(err / peak < 1e-9);
 }
 
@@ -117,14 +89,7 @@ fn constant_frequency_matches_linear_specimen() {
     // frequency (≈ 1e-16) separates the two models.
     let lin = SPECIMEN_6_6HZ;
     let f = specimen_frequency(lin.m_b, lin.k_b);
-    let deg = Specimen::Degrading {
-        m_b: lin.m_b,
-        c_b: lin.c_b,
-        f_start: f,
-        f_end: f,
-        t_start: 0.05,
-        t_end: 0.15,
-    };
+    let deg = Specimen::Degrading { m_b: lin.m_b, c_b: lin.c_b, f_start: f, f_end: f, t_start: 0.05, t_end: 0.15 };
     let a = ours(lin.specimen(), 2e-4);
     let b = ours(deg, 2e-4);
     let e = rel_err(&a, &b);
@@ -138,10 +103,7 @@ fn frequency_at_mid_drift() {
     // frequency at 20 s (mid-drift, f_n = (6.55 + 3.86)/2 = 5.205 Hz) from
     // the upward zero crossings of D.
     let ts = 2e-4;
-    let cfg = PlantConfig {
-        specimen: DEGRADING_SCENARIO,
-        ..Default::default()
-    };
+    let cfg = PlantConfig { specimen: DEGRADING_SCENARIO, ..Default::default() };
     let mut pl = Plant::new(&cfg, 19.0).unwrap();
     let mut crossings = Vec::new();
     let mut prev = 0.0;
@@ -158,10 +120,7 @@ fn frequency_at_mid_drift() {
     }
     // Frequency of each cycle, assigned to the cycle's midpoint, then
     // interpolated to 20 s: f_n(t) is linear, so this has no first-order bias.
-    let cyc: Vec<(f64, f64)> = crossings
-        .windows(2)
-        .map(|w| ((w[0] + w[1]) / 2.0, 1.0 / (w[1] - w[0])))
-        .collect();
+    let cyc: Vec<(f64, f64)> = crossings.windows(2).map(|w| ((w[0] + w[1]) / 2.0, 1.0 / (w[1] - w[0]))).collect();
     let i = cyc.iter().position(|c| c.0 > 20.0).unwrap();
     let ((m0, f0), (m1, f1)) = (cyc[i - 1], cyc[i]);
     let measured = f0 + (f1 - f0) * (20.0 - m0) / (m1 - m0);
@@ -170,11 +129,7 @@ fn frequency_at_mid_drift() {
     // lowers the fixed-base 5.205 Hz by ≈ 0.3 %).
     let k20 = DEGRADING_SCENARIO.stiffness_at(20.0);
     assert!((specimen_frequency(590.0, k20) - 5.205).abs() < 1e-12);
-    let frozen = Specimen::Linear {
-        m_b: 590.0,
-        k_b: k20,
-        c_b: 48.71,
-    };
+    let frozen = Specimen::Linear { m_b: 590.0, k_b: k20, c_b: 48.71 };
     let predicted = table_physics::modes(&TABLE1, &frozen)[0].frequency;
     println!("mid-drift frequency: measured {measured:.6} Hz, frozen-time mode {predicted:.6} Hz, fixed base 5.205 Hz");
     // The drift changes f_n by 0.4 % per cycle; what is left after the
@@ -191,10 +146,7 @@ fn stiffness_form_and_schedule() {
     for (t, k) in [(0.0, 1.0e6), (8.0, 1.0e6), (32.0, 3.47e5), (100.0, 3.47e5)] {
         assert!((s.stiffness_at(t) / k - 1.0).abs() < 1e-12, "{t}");
     }
-    let (f0, f1) = (
-        specimen_frequency(590.0, 1.0e6),
-        specimen_frequency(590.0, 3.47e5),
-    );
+    let (f0, f1) = (specimen_frequency(590.0, 1.0e6), specimen_frequency(590.0, 3.47e5));
     let f20 = specimen_frequency(590.0, s.stiffness_at(20.0));
     assert!((f20 - (f0 + f1) / 2.0).abs() < 1e-12);
     assert!((s.frequency_at(14.0) - (0.75 * f0 + 0.25 * f1)).abs() < 1e-12);

@@ -18,10 +18,7 @@ fn force(k: usize) -> f64 {
 /// Runs `n_chunks` chunks from t0, cutting chunk k into pieces given as
 /// fractions by `cut(k)`; returns the absolute state at every chunk end.
 fn run(spec: Specimen, t0: f64, n_chunks: usize, cut: &dyn Fn(usize) -> Vec<f64>) -> Vec<Abs> {
-    let cfg = PlantConfig {
-        specimen: spec,
-        ..Default::default()
-    };
+    let cfg = PlantConfig { specimen: spec, ..Default::default() };
     let mut pl = Plant::new(&cfg, t0).unwrap();
     let mut t = t0;
     let mut out = Vec::with_capacity(n_chunks);
@@ -64,15 +61,8 @@ fn trajectory_does_not_depend_on_step_size() {
         let fifth = run(spec, t0, n, &|_| vec![0.2; 5]);
         let twentieth = run(spec, t0, n, &|_| vec![0.05; 20]);
         let irr = run(spec, t0, n, &irregular);
-        let e = [
-            rel_err(&one, &fifth),
-            rel_err(&one, &twentieth),
-            rel_err(&one, &irr),
-        ];
-        println!(
-            "{spec:?}: 1 ms vs 0.2 ms / 0.05 ms / irregular: {}",
-            common::sci(&e)
-        );
+        let e = [rel_err(&one, &fifth), rel_err(&one, &twentieth), rel_err(&one, &irr)];
+        println!("{spec:?}: 1 ms vs 0.2 ms / 0.05 ms / irregular: {}", common::sci(&e));
         assert!(e.iter().all(|&e| e < TOL), "{e:?}");
     }
 }
@@ -100,10 +90,7 @@ fn rk4_converges_to_exact_solution_at_fourth_order() {
     let spec = SPECIMEN_6_6HZ.specimen();
     let ts = 2e-4;
     let samples = 1000; // 0.2 s: every mode has rung several times
-    let cfg = PlantConfig {
-        specimen: spec,
-        ..Default::default()
-    };
+    let cfg = PlantConfig { specimen: spec, ..Default::default() };
     let mut pl = Plant::new(&cfg, 0.0).unwrap();
     let exact: Vec<Abs> = (0..samples)
         .map(|k| {
@@ -111,14 +98,8 @@ fn rk4_converges_to_exact_solution_at_fourth_order() {
             absolute(&pl)
         })
         .collect();
-    let errs: Vec<f64> = [1, 2, 4, 8]
-        .iter()
-        .map(|&n| rel_err(&exact, &rk4_run(&spec, n, samples, ts)))
-        .collect();
-    println!(
-        "RK4 error vs exact, 1/2/4/8 steps per 0.2 ms: {}",
-        common::sci(&errs)
-    );
+    let errs: Vec<f64> = [1, 2, 4, 8].iter().map(|&n| rel_err(&exact, &rk4_run(&spec, n, samples, ts))).collect();
+    println!("RK4 error vs exact, 1/2/4/8 steps per 0.2 ms: {}", common::sci(&errs));
     for w in errs.windows(2) {
         let ratio = w[0] / w[1];
         println!("  ratio {ratio:.2}");
@@ -133,10 +114,7 @@ fn rk4_converges_to_exact_solution_at_fourth_order() {
 
 #[test]
 fn restored_state_continues_bit_for_bit() {
-    let cfg = PlantConfig {
-        specimen: DEGRADING_SCENARIO,
-        ..Default::default()
-    };
+    let cfg = PlantConfig { specimen: DEGRADING_SCENARIO, ..Default::default() };
     let mut a = Plant::new(&cfg, 7.95).unwrap();
     let mut t = 7.95;
     for k in 0..250 {
@@ -174,10 +152,7 @@ fn huge_tiny_and_jittered_steps() {
     // differences) with 1e-13 s steps mixed in, compared every 0.6 ms; and
     // (d) in a single 1.2 s step, compared at the end. All agree to rounding
     // (bound 1e-10, measured ≈ 1e-12).
-    let cfg = PlantConfig {
-        specimen: SPECIMEN_6_6HZ.into(),
-        ..Default::default()
-    };
+    let cfg = PlantConfig { specimen: SPECIMEN_6_6HZ.into(), ..Default::default() };
     let v = 0.3;
     let traj = |steps: &dyn Fn(usize) -> Vec<f64>| {
         let mut pl = Plant::new(&cfg, 0.0).unwrap();
@@ -207,9 +182,6 @@ fn huge_tiny_and_jittered_steps() {
     let mut d_end = a.clone();
     *d_end.last_mut().unwrap() = absolute(&d);
     let e = [rel_err(&a, &b), rel_err(&a, &c), rel_err(&a, &d_end)];
-    println!(
-        "0.3 ms / jittered+tiny / one 1.2 s step vs 0.2 ms steps: {}",
-        common::sci(&e)
-    );
+    println!("0.3 ms / jittered+tiny / one 1.2 s step vs 0.2 ms steps: {}", common::sci(&e));
     assert!(e.iter().all(|&e| e < 1e-10), "{e:?}");
 }

@@ -6,9 +6,8 @@ mod common;
 use common::command;
 use std::f64::consts::TAU;
 use table_physics::{
-    coupling_mode, modes, oil_column_mode, specimen_frequency, steady_piston_velocity,
-    two_mass_frequencies, Plant, PlantConfig, Specimen, SPECIMEN_13_2HZ, SPECIMEN_3_9HZ,
-    SPECIMEN_6_6HZ, TABLE1,
+    coupling_mode, modes, oil_column_mode, specimen_frequency, steady_piston_velocity, two_mass_frequencies, Plant,
+    PlantConfig, Specimen, SPECIMEN_13_2HZ, SPECIMEN_3_9HZ, SPECIMEN_6_6HZ, TABLE1,
 };
 
 #[test]
@@ -44,12 +43,7 @@ fn undamped_modes_match_two_mass_closed_form() {
     // Without C_al, C_af, C_j the mechanical part is exactly the two-mass
     // system of `two_mass_frequencies`; the eigenvalues of the balanced A
     // agree to rounding (measured ≈ 1e-15), bound 1e-9.
-    let p = table_physics::PlantParams {
-        c_al: 0.0,
-        c_af: 0.0,
-        c_j: 0.0,
-        ..TABLE1
-    };
+    let p = table_physics::PlantParams { c_al: 0.0, c_af: 0.0, c_j: 0.0, ..TABLE1 };
     let [f_oil, f_cpl] = two_mass_frequencies(&p);
     let oil = oil_column_mode(&p, &Specimen::None).unwrap();
     let cpl = coupling_mode(&p, &Specimen::None).unwrap();
@@ -79,15 +73,9 @@ fn damped_modes_near_closed_form() {
     assert!((oil.frequency / f_oil - 1.0).abs() < 5e-3);
     assert!((cpl.frequency / f_cpl - 1.0).abs() < 5e-3);
     let (w, z) = (TABLE1.omega_sv, TABLE1.zeta_sv);
-    let valve: Vec<f64> = modes(&TABLE1, &Specimen::None)
-        .iter()
-        .filter(|m| !m.oscillatory)
-        .map(|m| m.frequency * TAU)
-        .collect();
-    let expect = [
-        w * (z - (z * z - 1.0).sqrt()),
-        w * (z + (z * z - 1.0).sqrt()),
-    ];
+    let valve: Vec<f64> =
+        modes(&TABLE1, &Specimen::None).iter().filter(|m| !m.oscillatory).map(|m| m.frequency * TAU).collect();
+    let expect = [w * (z - (z * z - 1.0).sqrt()), w * (z + (z * z - 1.0).sqrt())];
     println!("valve poles {valve:?} rad/s, closed form {expect:?}");
     assert_eq!(valve.len(), 2);
     for (a, b) in valve.iter().zip(expect) {
@@ -100,11 +88,7 @@ fn specimen_frequencies() {
     // SPEC.md §1: 3.860, 6.552, 13.203 Hz (rounded to 1e-3 Hz), damping ratio
     // C_b / (2 √(K_b M_b)) ≈ 0.001: the printed C_b give 0.0009993, 0.0010027
     // and 0.0010008, so 0.5 %.
-    for (s, f) in [
-        (SPECIMEN_3_9HZ, 3.860),
-        (SPECIMEN_6_6HZ, 6.552),
-        (SPECIMEN_13_2HZ, 13.203),
-    ] {
+    for (s, f) in [(SPECIMEN_3_9HZ, 3.860), (SPECIMEN_6_6HZ, 6.552), (SPECIMEN_13_2HZ, 13.203)] {
         let fs = specimen_frequency(s.m_b, s.k_b);
         let zeta = s.c_b / (2.0 * (s.k_b * s.m_b).sqrt());
         assert!((fs - f).abs() < 1e-3, "{fs}");
@@ -113,17 +97,10 @@ fn specimen_frequencies() {
         // M_t = 1e12 kg the base correction is O(M_b/M_t) (bound 1e-6 Hz).
         // (The oil-column mode of such a table drops to µHz: pick the mode
         // nearest the specimen's.)
-        let heavy = table_physics::PlantParams {
-            m_t: 1e12,
-            ..TABLE1
-        };
+        let heavy = table_physics::PlantParams { m_t: 1e12, ..TABLE1 };
         let m = modes(&heavy, &s.specimen())
             .into_iter()
-            .min_by(|a, b| {
-                (a.frequency - fs)
-                    .abs()
-                    .total_cmp(&(b.frequency - fs).abs())
-            })
+            .min_by(|a, b| (a.frequency - fs).abs().total_cmp(&(b.frequency - fs).abs()))
             .unwrap();
         assert!((m.frequency - fs).abs() < 1e-6, "{}", m.frequency);
         assert!((m.damping_ratio - zeta).abs() < 1e-6);
@@ -145,37 +122,27 @@ fn reaction_force_is_eq7_and_table_obeys_eq5() {
     // relative states, so recomputing from absolute positions only adds
     // cancellation rounding: ≈ 1e-16 · |Y_t| / |Y_t − Y_z| (bound 1e-12).
     let s = SPECIMEN_6_6HZ;
-    let cfg = PlantConfig {
-        specimen: s.specimen(),
-        ..Default::default()
-    };
+    let cfg = PlantConfig { specimen: s.specimen(), ..Default::default() };
     let mut pl = Plant::new(&cfg, 0.0).unwrap();
     let (mut worst7, mut worst5, mut peak) = (0.0_f64, 0.0_f64, 0.0_f64);
     for k in 0..5000 {
         let t = k as f64 * 2e-4;
         pl.step(t, 2e-4, command(t), 0.0);
         let o = pl.outputs(0.0);
-        let d7 = s.c_b * (o.table_velocity - o.specimen_velocity)
-            + s.k_b * (o.table_displacement - o.specimen_displacement);
+        let d7 =
+            s.c_b * (o.table_velocity - o.specimen_velocity) + s.k_b * (o.table_displacement - o.specimen_displacement);
         worst7 = worst7.max((d7 - o.specimen_force).abs());
-        worst5 = worst5
-            .max(((o.coupling_force - o.specimen_force) / TABLE1.m_t - o.table_acceleration).abs());
+        worst5 = worst5.max(((o.coupling_force - o.specimen_force) / TABLE1.m_t - o.table_acceleration).abs());
         peak = peak.max(o.specimen_force.abs());
     }
-    println!(
-        "eq 7 residual {:.2e} of peak D = {peak:.1} N; eq 5 residual {worst5:.2e} m/s2",
-        worst7 / peak
-    );
+    println!("eq 7 residual {:.2e} of peak D = {peak:.1} N; eq 5 residual {worst5:.2e} m/s2", worst7 / peak);
     assert!(worst7 < 1e-12 * peak);
     assert!(worst5 < 1e-12);
 }
 
 #[test]
 fn external_force_feeds_through_to_acceleration() {
-    let cfg = PlantConfig {
-        specimen: Specimen::External,
-        ..Default::default()
-    };
+    let cfg = PlantConfig { specimen: Specimen::External, ..Default::default() };
     let mut pl = Plant::new(&cfg, 0.0).unwrap();
     for k in 0..1000 {
         let t = k as f64 * 2e-4;
@@ -197,14 +164,7 @@ fn bare_table_has_no_specimen_motion() {
         pl.step(t, 2e-4, command(t), 1e6);
     }
     let o = pl.outputs(1e6);
-    assert_eq!(
-        (
-            o.specimen_force,
-            o.specimen_displacement,
-            o.specimen_velocity
-        ),
-        (0.0, 0.0, 0.0)
-    );
+    assert_eq!((o.specimen_force, o.specimen_displacement, o.specimen_velocity), (0.0, 0.0, 0.0));
     assert_eq!(pl.state()[7..], [0.0, 0.0]);
     assert!(o.table_velocity.abs() > 0.0);
 }

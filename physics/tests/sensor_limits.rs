@@ -3,33 +3,21 @@
 mod common;
 
 use common::command;
-use table_physics::{
-    Accelerometer, Events, Limits, Plant, PlantConfig, PlantParams, Specimen, TABLE1,
-};
+use table_physics::{Accelerometer, Events, Limits, Plant, PlantConfig, PlantParams, Specimen, TABLE1};
 
 fn noisy() -> Accelerometer {
-    Accelerometer {
-        noise_std: 0.5,
-        seed: 42,
-        ..Default::default()
-    }
+    Accelerometer { noise_std: 0.5, seed: 42, ..Default::default() }
 }
 
 #[test]
 fn ideal_sensor_by_default() {
-    let cfg = PlantConfig {
-        specimen: table_physics::SPECIMEN_6_6HZ.into(),
-        ..Default::default()
-    };
+    let cfg = PlantConfig { specimen: table_physics::SPECIMEN_6_6HZ.into(), ..Default::default() };
     let mut pl = Plant::new(&cfg, 0.0).unwrap();
     for k in 0..2000 {
         let t = k as f64 * 2e-4;
         pl.step(t, 2e-4, command(t), 0.0);
         let o = pl.outputs(0.0);
-        assert_eq!(
-            o.table_acceleration_sensor.to_bits(),
-            o.table_acceleration.to_bits()
-        );
+        assert_eq!(o.table_acceleration_sensor.to_bits(), o.table_acceleration.to_bits());
     }
 }
 
@@ -42,16 +30,10 @@ fn noise_statistics() {
     // ≈ 1e-6; with the fixed seed the test is deterministic anyway.
     let s = noisy();
     let n = 10_000;
-    let e: Vec<f64> = (0..n)
-        .map(|k| s.error_at(k as f64 * s.noise_sample_period))
-        .collect();
+    let e: Vec<f64> = (0..n).map(|k| s.error_at(k as f64 * s.noise_sample_period)).collect();
     let mean = e.iter().sum::<f64>() / n as f64;
     let std = (e.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1) as f64).sqrt();
-    let lag1 = e
-        .windows(2)
-        .map(|w| (w[0] - mean) * (w[1] - mean))
-        .sum::<f64>()
-        / ((n - 1) as f64 * std * std);
+    let lag1 = e.windows(2).map(|w| (w[0] - mean) * (w[1] - mean)).sum::<f64>() / ((n - 1) as f64 * std * std);
     println!("noise: mean {mean:.4}, std {std:.4} (sigma 0.5), lag-1 correlation {lag1:.4}");
     assert!((std / 0.5 - 1.0).abs() < 0.035);
     assert!(mean.abs() < 0.05 * 0.5);
@@ -60,10 +42,7 @@ fn noise_statistics() {
 
 #[test]
 fn noise_depends_only_on_time() {
-    let cfg = PlantConfig {
-        sensor: noisy(),
-        ..Default::default()
-    };
+    let cfg = PlantConfig { sensor: noisy(), ..Default::default() };
     let ts = 2e-4;
     // Held over each sample period, including at its start (t = k·T_s in floating point).
     let s = cfg.sensor;
@@ -104,15 +83,8 @@ fn noise_depends_only_on_time() {
 
 #[test]
 fn drift_is_exact() {
-    let sensor = Accelerometer {
-        drift_offset: 0.02,
-        drift_rate: -1e-3,
-        ..Default::default()
-    };
-    let cfg = PlantConfig {
-        sensor,
-        ..Default::default()
-    };
+    let sensor = Accelerometer { drift_offset: 0.02, drift_rate: -1e-3, ..Default::default() };
+    let cfg = PlantConfig { sensor, ..Default::default() };
     let mut pl = Plant::new(&cfg, 1.0).unwrap();
     let mut t = 1.0;
     for _ in 0..1000 {
@@ -145,19 +117,13 @@ fn valve_saturation_is_applied_and_reported() {
     let r = a.step(8e-4, 2e-4, f64::NAN, 0.0);
     assert_eq!(r.events, Events::NON_FINITE_INPUT);
     assert_eq!(r.events.to_string(), "NON_FINITE_INPUT");
-    assert_eq!(
-        (Events::VALVE_SATURATED | Events::BEYOND_STROKE).to_string(),
-        "VALVE_SATURATED|BEYOND_STROKE"
-    );
+    assert_eq!((Events::VALVE_SATURATED | Events::BEYOND_STROKE).to_string(), "VALVE_SATURATED|BEYOND_STROKE");
     assert_eq!(r.valve_command_applied, 0.0);
 }
 
 #[test]
 fn non_finite_external_force_is_replaced_by_zero() {
-    let cfg = PlantConfig {
-        specimen: Specimen::External,
-        ..Default::default()
-    };
+    let cfg = PlantConfig { specimen: Specimen::External, ..Default::default() };
     let mut a = Plant::new(&cfg, 0.0).unwrap();
     let mut b = Plant::new(&cfg, 0.0).unwrap();
     for f in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
@@ -170,14 +136,8 @@ fn non_finite_external_force_is_replaced_by_zero() {
 #[test]
 fn stroke_crossing_is_reported_once() {
     // 1 V gives 0.0648 m/s, so Y_p reaches 0.01 m after ≈ 0.16 s.
-    let limits = Limits {
-        stroke_max: 0.01,
-        ..Default::default()
-    };
-    let cfg = PlantConfig {
-        limits,
-        ..Default::default()
-    };
+    let limits = Limits { stroke_max: 0.01, ..Default::default() };
+    let cfg = PlantConfig { limits, ..Default::default() };
     let mut pl = Plant::new(&cfg, 0.0).unwrap();
     let mut crossings = Vec::new();
     let mut t = 0.0;
@@ -187,9 +147,7 @@ fn stroke_crossing_is_reported_once() {
         t += 2e-4;
         let after = pl.outputs(0.0).piston_displacement;
         if let Some(c) = r.stroke_crossing {
-            assert!(r
-                .events
-                .contains(Events::STROKE_CROSSED | Events::BEYOND_STROKE));
+            assert!(r.events.contains(Events::STROKE_CROSSED | Events::BEYOND_STROKE));
             assert!(before <= 0.01 && after > 0.01);
             assert_eq!(c.piston_displacement, after);
             crossings.push(c.time);
@@ -202,12 +160,7 @@ fn stroke_crossing_is_reported_once() {
     let mut big = Plant::new(&cfg, 0.0).unwrap();
     let r = big.step(0.0, 0.4, 1.0, 0.0);
     let c = r.stroke_crossing.unwrap();
-    assert!(
-        (c.time - crossings[0]).abs() < 1e-12,
-        "{} vs {}",
-        c.time,
-        crossings[0]
-    );
+    assert!((c.time - crossings[0]).abs() < 1e-12, "{} vs {}", c.time, crossings[0]);
     // Coming back inside and crossing again (the other end) is a new crossing.
     let mut back = 0;
     for _ in 0..4000 {
@@ -223,12 +176,7 @@ fn invalid_steps_do_nothing() {
     let mut pl = Plant::new(&PlantConfig::default(), 0.0).unwrap();
     pl.step(0.0, 1e-3, 1.0, 0.0);
     let before = (pl.state(), pl.time());
-    for (t, h) in [
-        (1e-3, -1e-4),
-        (1e-3, f64::NAN),
-        (f64::INFINITY, 1e-4),
-        (1e-3, f64::INFINITY),
-    ] {
+    for (t, h) in [(1e-3, -1e-4), (1e-3, f64::NAN), (f64::INFINITY, 1e-4), (1e-3, f64::INFINITY)] {
         assert_eq!(pl.step(t, h, 1.0, 0.0).events, Events::INVALID_STEP);
         assert_eq!((pl.state(), pl.time()), before);
     }
@@ -243,10 +191,7 @@ fn bad_parameters_are_refused_by_name() {
     let with = |f: &dyn Fn(&mut PlantParams)| {
         let mut p = TABLE1;
         f(&mut p);
-        PlantConfig {
-            params: p,
-            ..Default::default()
-        }
+        PlantConfig { params: p, ..Default::default() }
     };
     assert_eq!(err(with(&|p| p.m_t = -1.0)), "M_t = -1 kg must be > 0");
     type Case = (&'static str, fn(&mut PlantParams));
@@ -267,76 +212,30 @@ fn bad_parameters_are_refused_by_name() {
         let e = err(with(&f));
         assert!(e.starts_with(msg), "{e}");
     }
-    let spec = |s: Specimen| PlantConfig {
-        specimen: s,
-        ..Default::default()
-    };
+    let spec = |s: Specimen| PlantConfig { specimen: s, ..Default::default() };
     let lin = |m_b, k_b, c_b| spec(Specimen::Linear { m_b, k_b, c_b });
     assert_eq!(err(lin(0.0, 1e6, 1.0)), "M_b = 0 kg must be > 0");
     assert_eq!(err(lin(590.0, -1e6, 1.0)), "K_b = -1000000 N/m must be > 0");
     assert_eq!(err(lin(590.0, 1e6, -1.0)), "C_b = -1 N.s/m must be >= 0");
     let deg = |f_start, f_end, t_start, t_end| {
-        spec(Specimen::Degrading {
-            m_b: 590.0,
-            c_b: 48.71,
-            f_start,
-            f_end,
-            t_start,
-            t_end,
-        })
+        spec(Specimen::Degrading { m_b: 590.0, c_b: 48.71, f_start, f_end, t_start, t_end })
     };
     assert_eq!(err(deg(0.0, 3.86, 8.0, 32.0)), "f_start = 0 Hz must be > 0");
     assert_eq!(err(deg(6.55, -1.0, 8.0, 32.0)), "f_end = -1 Hz must be > 0");
-    assert_eq!(
-        err(deg(6.55, 3.86, 32.0, 8.0)),
-        "t_start = 32 s must be < t_end = 8 s"
-    );
-    assert_eq!(
-        err(deg(6.55, 3.86, f64::NAN, 8.0)),
-        "t_start = NaN s must be finite"
-    );
+    assert_eq!(err(deg(6.55, 3.86, 32.0, 8.0)), "t_start = 32 s must be < t_end = 8 s");
+    assert_eq!(err(deg(6.55, 3.86, f64::NAN, 8.0)), "t_start = NaN s must be finite");
     let lim = |valve_command_max, stroke_max| PlantConfig {
-        limits: Limits {
-            valve_command_max,
-            stroke_max,
-        },
+        limits: Limits { valve_command_max, stroke_max },
         ..Default::default()
     };
     assert_eq!(err(lim(0.0, 0.25)), "valve_command_max = 0 V must be > 0");
     assert_eq!(err(lim(10.0, -0.1)), "stroke_max = -0.1 m must be > 0");
-    let sen = |s: Accelerometer| PlantConfig {
-        sensor: s,
-        ..Default::default()
-    };
+    let sen = |s: Accelerometer| PlantConfig { sensor: s, ..Default::default() };
     let d = Accelerometer::default();
-    assert_eq!(
-        err(sen(Accelerometer {
-            noise_std: -1.0,
-            ..d
-        })),
-        "noise_std = -1 m/s2 must be >= 0"
-    );
-    assert_eq!(
-        err(sen(Accelerometer {
-            noise_sample_period: 0.0,
-            ..d
-        })),
-        "noise_sample_period = 0 s must be > 0"
-    );
-    assert_eq!(
-        err(sen(Accelerometer {
-            drift_rate: f64::NAN,
-            ..d
-        })),
-        "drift_rate = NaN m/s3 must be finite"
-    );
-    assert_eq!(
-        Plant::new(&PlantConfig::default(), f64::NAN).err().unwrap(),
-        "start_time = NaN s must be finite"
-    );
+    assert_eq!(err(sen(Accelerometer { noise_std: -1.0, ..d })), "noise_std = -1 m/s2 must be >= 0");
+    assert_eq!(err(sen(Accelerometer { noise_sample_period: 0.0, ..d })), "noise_sample_period = 0 s must be > 0");
+    assert_eq!(err(sen(Accelerometer { drift_rate: f64::NAN, ..d })), "drift_rate = NaN m/s3 must be finite");
+    assert_eq!(Plant::new(&PlantConfig::default(), f64::NAN).err().unwrap(), "start_time = NaN s must be finite");
     let mut pl = Plant::new(&PlantConfig::default(), 0.0).unwrap();
-    assert_eq!(
-        pl.set_max_internal_step(0.0).unwrap_err(),
-        "max_internal_step = 0 s must be > 0"
-    );
+    assert_eq!(pl.set_max_internal_step(0.0).unwrap_err(), "max_internal_step = 0 s must be > 0");
 }

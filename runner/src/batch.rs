@@ -71,11 +71,13 @@ struct Planned {
 
 fn progress_bar(total: u64) -> ProgressBar {
     // Drawn on stdout only when it is a terminal: a pipe or a log file gets none.
-    let target = if std::io::stdout().is_terminal() { ProgressDrawTarget::stdout() } else { ProgressDrawTarget::hidden() };
+    let target =
+        if std::io::stdout().is_terminal() { ProgressDrawTarget::stdout() } else { ProgressDrawTarget::hidden() };
     let bar = ProgressBar::with_draw_target(Some(total), target);
-    let style = ProgressStyle::with_template("{elapsed:>4} [{bar:40}] {percent:>3}% {human_pos}/{human_len} steps  {msg}")
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> ");
+    let style =
+        ProgressStyle::with_template("{elapsed:>4} [{bar:40}] {percent:>3}% {human_pos}/{human_len} steps  {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .progress_chars("=> ");
     bar.set_style(style);
     bar
 }
@@ -87,11 +89,17 @@ pub fn run(b: &Batch) -> Result<Results> {
     let planned: Vec<Planned> = b
         .scenarios
         .iter()
-        .map(|s| Ok(Planned { scenario: s.clone(), resolved: resolve(b.plant, b.controller, b.specimen, s, &b.settings)? }))
+        .map(|s| {
+            Ok(Planned { scenario: s.clone(), resolved: resolve(b.plant, b.controller, b.specimen, s, &b.settings)? })
+        })
         .collect::<Result<_>>()?;
     let ts = planned[0].resolved.ts;
     if let Some(p) = planned.iter().find(|p| (p.resolved.ts - ts).abs() > 1e-15) {
-        bail!("scenario {:?} sets controller.Ts = {} s, the others {ts} s; one batch has one Ts", p.scenario.name, p.resolved.ts);
+        bail!(
+            "scenario {:?} sets controller.Ts = {} s, the others {ts} s; one batch has one Ts",
+            p.scenario.name,
+            p.resolved.ts
+        );
     }
     let h = b.settings.step.unwrap_or(ts);
     if !(h > 0.0 && h.is_finite()) {
@@ -127,7 +135,9 @@ pub fn run(b: &Batch) -> Result<Results> {
     let mut recs = Vec::with_capacity(planned.len());
     for (p, slot) in planned.into_iter().zip(slots) {
         let r = slot.into_inner().unwrap_or_else(|e| e.into_inner());
-        let (rec, csv) = r.ok_or_else(|| anyhow!("scenario {:?} did not run", p.scenario.name))?.with_context(|| format!("scenario {:?}", p.scenario.name))?;
+        let (rec, csv) = r
+            .ok_or_else(|| anyhow!("scenario {:?} did not run", p.scenario.name))?
+            .with_context(|| format!("scenario {:?}", p.scenario.name))?;
         recs.push((p, rec, csv));
     }
     finish(recs, b.baseline.as_deref(), h, steps, metrics::nperseg(h, ts), began)

@@ -9,7 +9,7 @@
 
 use anyhow::{anyhow, bail, Context, Result};
 use fmi_rs::fmi2::log::Logger;
-use fmi_rs::fmi2::types::{fmi2Status, fmi2ValueReference, fmi2False, fmi2True};
+use fmi_rs::fmi2::types::{fmi2False, fmi2Status, fmi2True, fmi2ValueReference};
 use fmi_rs::fmi2::{CS, FMU2};
 use fmi_rs::model_description::fmi2::{Causality, ModelDescription, ScalarVariable, VariableType};
 use std::fmt;
@@ -138,16 +138,16 @@ impl Fmu {
         let var = self.variable(name)?;
         match var.causality {
             Causality::Parameter | Causality::Input => {}
-            c => bail!(
-                "{}.{name} is {c:?} and cannot be set; only parameters and inputs can",
-                self.model_identifier
-            ),
+            c => bail!("{}.{name} is {c:?} and cannot be set; only parameters and inputs can", self.model_identifier),
         }
         let text = text.trim();
         let what = || format!("{}.{name} = {text:?}", self.model_identifier);
         let value = match &var.variableType {
             VariableType::Real { .. } => Value::Real(
-                text.parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| anyhow!("{}: not a finite real number", what()))?,
+                text.parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| anyhow!("{}: not a finite real number", what()))?,
             ),
             VariableType::Integer { .. } => {
                 Value::Integer(text.parse().map_err(|_| anyhow!("{}: not an integer", what()))?)
@@ -182,7 +182,11 @@ impl Fmu {
     /// The start value of `name` as declared, typed.
     pub fn start_value(&self, name: &str) -> Result<Value> {
         let var = self.variable(name)?;
-        let start = var.variableType.start().clone().ok_or_else(|| anyhow!("{}.{name} has no start value", self.model_identifier))?;
+        let start = var
+            .variableType
+            .start()
+            .clone()
+            .ok_or_else(|| anyhow!("{}.{name} has no start value", self.model_identifier))?;
         let value = match &var.variableType {
             VariableType::Real { .. } => Value::Real(start.parse()?),
             VariableType::Integer { .. } => Value::Integer(start.parse()?),

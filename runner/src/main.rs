@@ -219,11 +219,7 @@ fn batch_command(
     }
     let (file, no_csv_for) = scenario_list(common, run)?;
     let record = common.reference_file.as_ref().map(|p| reference::read(p, common.units)).transpose()?;
-    let duration = common
-        .duration
-        .or(file.duration)
-        .or(record.as_ref().map(|r| r.duration()))
-        .unwrap_or(40.0);
+    let duration = common.duration.or(file.duration).or(record.as_ref().map(|r| r.duration())).unwrap_or(40.0);
     let settings = Settings {
         preset: common.preset.or(file.preset).unwrap_or(Preset::Tuned),
         seed: common.seed.or(file.seed),
@@ -233,9 +229,12 @@ fn batch_command(
         external_reference: record.is_some(),
         sets: common.sets.clone(),
     };
-    let out_dir = common.out.clone().unwrap_or_else(|| PathBuf::from(if run.is_some() { "out/run" } else { "out/paper" }));
+    let out_dir =
+        common.out.clone().unwrap_or_else(|| PathBuf::from(if run.is_some() { "out/run" } else { "out/paper" }));
     let reference_text = match &record {
-        Some(r) => format!("external record {} ({} samples, resampled to Ts by linear interpolation)", r.source, r.time.len()),
+        Some(r) => {
+            format!("external record {} ({} samples, resampled to Ts by linear interpolation)", r.source, r.time.len())
+        }
         None => "built-in test signal (SPEC §4)".into(),
     };
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -254,7 +253,8 @@ fn batch_command(
         trace: cli.trace_fmi,
     };
     let results = batch::run(&b)?;
-    let command = std::env::args().map(|a| if a.contains(' ') { format!("{a:?}") } else { a }).collect::<Vec<_>>().join(" ");
+    let command =
+        std::env::args().map(|a| if a.contains(' ') { format!("{a:?}") } else { a }).collect::<Vec<_>>().join(" ");
     let mut info = report::RunInfo {
         command,
         settings: &b.settings,
@@ -321,7 +321,8 @@ fn info(f: &Fmu) -> String {
                 VariableType::Enumeration { declaredType, start, .. } => {
                     let items = f.enum_items(declaredType);
                     let start = start.as_deref().map(|s| {
-                        let name = items.iter().find(|(_, x)| x.to_string() == s).map(|(n, _)| n.as_str()).unwrap_or("?");
+                        let name =
+                            items.iter().find(|(_, x)| x.to_string() == s).map(|(n, _)| n.as_str()).unwrap_or("?");
                         format!("{name} ({s})")
                     });
                     (format!("Enumeration({declaredType})"), start)
@@ -336,7 +337,8 @@ fn info(f: &Fmu) -> String {
                 start.unwrap_or_default(),
                 match &v.variableType {
                     VariableType::Enumeration { declaredType, .. } => {
-                        let items: Vec<String> = f.enum_items(declaredType).iter().map(|(n, x)| format!("{n}={x}")).collect();
+                        let items: Vec<String> =
+                            f.enum_items(declaredType).iter().map(|(n, x)| format!("{n}={x}")).collect();
                         format!("{} [items: {}]", v.description.as_deref().unwrap_or(""), items.join(", "))
                     }
                     _ => v.description.clone().unwrap_or_default(),
@@ -345,7 +347,8 @@ fn info(f: &Fmu) -> String {
         })
         .collect();
     let header = ["name", "causality", "type", "unit", "start", "description"];
-    let w: Vec<usize> = (0..5).map(|c| rows.iter().map(|r| r[c].chars().count()).chain([header[c].len()]).max().unwrap_or(0)).collect();
+    let w: Vec<usize> =
+        (0..5).map(|c| rows.iter().map(|r| r[c].chars().count()).chain([header[c].len()]).max().unwrap_or(0)).collect();
     let line = |cells: [&str; 6]| {
         let mut l = String::from("  ");
         for (c, w) in cells[..5].iter().zip(&w) {

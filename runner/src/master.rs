@@ -255,6 +255,7 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
     if let Some(sp) = &spec {
         sp.terminate()?;
     }
-    let warnings = plant.warnings().into_iter().chain(ctrl.warnings()).chain(spec.iter().flat_map(|sp| sp.warnings())).collect();
+    let warnings =
+        plant.warnings().into_iter().chain(ctrl.warnings()).chain(spec.iter().flat_map(|sp| sp.warnings())).collect();
     Ok(Recording { time, columns, warnings, wall })
 }

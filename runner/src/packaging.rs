@@ -18,8 +18,16 @@ pub const CONTROLLER_FMU: &str = "DobController.fmu";
 pub const SPECIMEN_FMU: &str = "Specimen.fmu";
 
 /// Crates whose sources end up in the FMUs (relative to the workspace root).
-const SOURCE_DIRS: [&str; 8] =
-    ["fmu-plant", "fmu-controller", "fmu-specimen", "physics", "control", "fmi2-shell", "modelDescription", "packaging"];
+const SOURCE_DIRS: [&str; 8] = [
+    "fmu-plant",
+    "fmu-controller",
+    "fmu-specimen",
+    "physics",
+    "control",
+    "fmi2-shell",
+    "modelDescription",
+    "packaging",
+];
 
 /// The workspace this binary was built from.
 pub fn workspace_root() -> PathBuf {
@@ -91,7 +99,8 @@ pub fn staleness_of(fmu_dir: &Path, root: &Path, files: &[&str]) -> Option<Strin
 pub fn ensure_built(fmu_dir: &Path, specimen: bool) -> Result<()> {
     let root = workspace_root();
     let has_sources = root.join("packaging").join("Cargo.toml").is_file();
-    let files: &[&str] = if specimen { &[PLANT_FMU, CONTROLLER_FMU, SPECIMEN_FMU] } else { &[PLANT_FMU, CONTROLLER_FMU] };
+    let files: &[&str] =
+        if specimen { &[PLANT_FMU, CONTROLLER_FMU, SPECIMEN_FMU] } else { &[PLANT_FMU, CONTROLLER_FMU] };
     let Some(reason) = staleness_of(fmu_dir, &root, files) else { return Ok(()) };
     if !has_sources {
         bail!("{reason}, and the workspace that builds them ({}) is not here; pass --fmu-dir", root.display());

@@ -28,7 +28,11 @@ fn register_font() -> Result<()> {
     static ONCE: Once = Once::new();
     let mut ok = true;
     ONCE.call_once(|| ok = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok());
-    if ok { Ok(()) } else { Err(anyhow!("the bundled DejaVu Sans font does not load")) }
+    if ok {
+        Ok(())
+    } else {
+        Err(anyhow!("the bundled DejaVu Sans font does not load"))
+    }
 }
 
 fn err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
@@ -112,7 +116,6 @@ fn psd_chart<'a, DB: DrawingBackend>(
     Ok(c)
 }
 
-
 /// A log frequency axis over [lo, hi] with ticks at 1-2-5 steps and light lines at every integer multiple.
 fn freq_axis(lo: f64, hi: f64) -> WithKeyPoints<LogCoord<f64>> {
     log_axis(lo, hi, &[1.0, 2.0, 5.0])
@@ -122,7 +125,8 @@ fn freq_axis(lo: f64, hi: f64) -> WithKeyPoints<LogCoord<f64>> {
 fn log_axis(lo: f64, hi: f64, marks: &[f64]) -> WithKeyPoints<LogCoord<f64>> {
     let decades = (lo.log10().floor() as i32)..=(hi.log10().ceil() as i32);
     let inside = |v: &f64| *v >= lo * (1.0 - 1e-9) && *v <= hi * (1.0 + 1e-9);
-    let bold: Vec<f64> = decades.clone().flat_map(|d| marks.iter().map(move |m| m * 10f64.powi(d))).filter(inside).collect();
+    let bold: Vec<f64> =
+        decades.clone().flat_map(|d| marks.iter().map(move |m| m * 10f64.powi(d))).filter(inside).collect();
     let light: Vec<f64> = decades.flat_map(|d| (1..10).map(move |m| m as f64 * 10f64.powi(d))).filter(inside).collect();
     (lo..hi).log_scale().with_key_points(bold).with_light_points(light)
 }
@@ -175,18 +179,32 @@ fn fig_reference<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, o: &Outcome,
     if !external {
         let p = &o.psd_ref;
         let flat = p.bins_in(2.0, 15.0).map(|k| p.psd[k]).sum::<f64>() / p.bins_in(2.0, 15.0).count().max(1) as f64;
-        let shape: Vec<(f64, f64)> =
-            (0..=400).map(|i| 0.5 * (40.0f64).powf(i as f64 / 400.0)).map(|f| (f, (flat * target_shape(f)).max(ymin))).collect();
+        let shape: Vec<(f64, f64)> = (0..=400)
+            .map(|i| 0.5 * (40.0f64).powf(i as f64 / 400.0))
+            .map(|f| (f, (flat * target_shape(f)).max(ymin)))
+            .collect();
         c.draw_series(LineSeries::new(shape, BARE.stroke_width(1)))
             .map_err(err)?
             .label("target shape: (f/2)², flat, (15/f)⁸")
             .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BARE.stroke_width(1)));
     }
-    c.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).label_font(("sans-serif", 18)).draw().map_err(err)?;
+    c.configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .label_font(("sans-serif", 18))
+        .draw()
+        .map_err(err)?;
     Ok(())
 }
 
-fn fig_specimen<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, bare: &Outcome, off: &Outcome, on: &Outcome, h: f64, title: &str) -> Result<()> {
+fn fig_specimen<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    bare: &Outcome,
+    off: &Outcome,
+    on: &Outcome,
+    h: f64,
+    title: &str,
+) -> Result<()> {
     let (top, bottom) = root.split_vertically(SIZE.1 * 2 / 5);
     // A 3 s window in the middle of the record: 40 s of 20 Hz content is a blur.
     let dur = bare.a_table.len() as f64 * h;
@@ -203,14 +221,24 @@ fn fig_specimen<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, bare: &Outcom
         .y_label_area_size(80)
         .build_cartesian_2d(t0..t1, -amax..amax)
         .map_err(err)?;
-    c.configure_mesh().x_desc("time [s]").y_desc("table acceleration [m/s²]").label_style(("sans-serif", 18)).draw().map_err(err)?;
+    c.configure_mesh()
+        .x_desc("time [s]")
+        .y_desc("table acceleration [m/s²]")
+        .label_style(("sans-serif", 18))
+        .draw()
+        .map_err(err)?;
     for (o, col, name) in series {
         c.draw_series(LineSeries::new(trace(&o.a_table, h, t0, t1, 2), col.stroke_width(2)))
             .map_err(err)?
             .label(name)
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], col.stroke_width(2)));
     }
-    c.configure_series_labels().border_style(BLACK).background_style(WHITE.mix(0.8)).label_font(("sans-serif", 18)).draw().map_err(err)?;
+    c.configure_series_labels()
+        .border_style(BLACK)
+        .background_style(WHITE.mix(0.8))
+        .label_font(("sans-serif", 18))
+        .draw()
+        .map_err(err)?;
 
     let (lo, hi) = (0.3, 30.0);
     let (ymin, ymax) = psd_range(&[&bare.psd_table, &off.psd_table, &on.psd_table], lo, hi);
@@ -251,7 +279,12 @@ fn fig_deviation<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, caption: &st
     let rows = panels.len().div_ceil(cols).max(1);
     let areas = titled.split_evenly((rows, cols));
     for (panel, area) in panels.iter().zip(areas.iter()) {
-        let worst = panel.lines.iter().flat_map(|(l, ..)| l.iter().map(|p| p.1.abs())).filter(|v| v.is_finite()).fold(0.0, f64::max);
+        let worst = panel
+            .lines
+            .iter()
+            .flat_map(|(l, ..)| l.iter().map(|p| p.1.abs()))
+            .filter(|v| v.is_finite())
+            .fold(0.0, f64::max);
         let y = (worst * 1.15).clamp(TOLERANCE_DB * 2.0, 40.0);
         let mut c = ChartBuilder::on(area)
             .caption(&panel.title, ("sans-serif", 22))
@@ -268,10 +301,13 @@ fn fig_deviation<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, caption: &st
             .label_style(("sans-serif", 16))
             .draw()
             .map_err(err)?;
-        c.draw_series([Rectangle::new([(BAND.0, -TOLERANCE_DB), (BAND.1, TOLERANCE_DB)], RGBColor(120, 200, 120).mix(0.25).filled())])
-            .map_err(err)?
-            .label("±3 dB")
-            .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], RGBColor(120, 200, 120).mix(0.4).filled()));
+        c.draw_series([Rectangle::new(
+            [(BAND.0, -TOLERANCE_DB), (BAND.1, TOLERANCE_DB)],
+            RGBColor(120, 200, 120).mix(0.25).filled(),
+        )])
+        .map_err(err)?
+        .label("±3 dB")
+        .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], RGBColor(120, 200, 120).mix(0.4).filled()));
         c.draw_series(LineSeries::new([(BAND.0, 0.0), (BAND.1, 0.0)], BLACK.mix(0.5).stroke_width(1))).map_err(err)?;
         for (line, col, name) in &panel.lines {
             let col = *col;
@@ -317,7 +353,13 @@ pub fn write_all(dir: &Path, r: &Results) -> Result<Vec<(String, String)>> {
         title: format!("{} vs reference", bare.scenario.specimen.map_or("baseline".into(), |s| s.title())),
         lines: bare_group
             .iter()
-            .map(|o| (deviation_curve(&o.psd_table, &o.psd_ref), if o.resolved.dob { ON } else { OFF }, if o.resolved.dob { "DOB on" } else { "DOB off" }))
+            .map(|o| {
+                (
+                    deviation_curve(&o.psd_table, &o.psd_ref),
+                    if o.resolved.dob { ON } else { OFF },
+                    if o.resolved.dob { "DOB on" } else { "DOB off" },
+                )
+            })
             .collect(),
     });
     for p in &prs {
@@ -338,10 +380,24 @@ pub fn write_all(dir: &Path, r: &Results) -> Result<Vec<(String, String)>> {
         });
     }
     if !vs_bare.is_empty() {
-        render!(dir, "fig-deviation-vs-bare", |root| fig_deviation(&root, "PSD deviation from the bare table, 10 log10(P/P_bare)", &vs_bare))?;
-        out.push(("fig-deviation-vs-bare".into(), "PSD deviation from the bare table per specimen, with the ±3 dB band".into()));
+        render!(dir, "fig-deviation-vs-bare", |root| fig_deviation(
+            &root,
+            "PSD deviation from the bare table, 10 log10(P/P_bare)",
+            &vs_bare
+        ))?;
+        out.push((
+            "fig-deviation-vs-bare".into(),
+            "PSD deviation from the bare table per specimen, with the ±3 dB band".into(),
+        ));
     }
-    render!(dir, "fig-deviation-vs-reference", |root| fig_deviation(&root, "PSD deviation from the reference, 10 log10(P/P_ref)", &vs_ref))?;
-    out.push(("fig-deviation-vs-reference".into(), "PSD deviation from the reference per scenario, with the ±3 dB band".into()));
+    render!(dir, "fig-deviation-vs-reference", |root| fig_deviation(
+        &root,
+        "PSD deviation from the reference, 10 log10(P/P_ref)",
+        &vs_ref
+    ))?;
+    out.push((
+        "fig-deviation-vs-reference".into(),
+        "PSD deviation from the reference per scenario, with the ±3 dB band".into(),
+    ));
     Ok(out)
 }

@@ -71,7 +71,8 @@ fn field<'a>(line: &'a str, key: &str) -> Option<&'a str> {
     let upper = line.to_ascii_uppercase();
     let at = upper.find(key)? + key.len();
     let rest = line[at..].trim_start_matches(|c: char| c == '=' || c == ':' || c.is_whitespace());
-    let end = rest.find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E'))).unwrap_or(rest.len());
+    let end =
+        rest.find(|c: char| !(c.is_ascii_digit() || matches!(c, '.' | '-' | '+' | 'e' | 'E'))).unwrap_or(rest.len());
     Some(&rest[..end])
 }
 
@@ -84,9 +85,8 @@ pub fn parse_at2(text: &str, units: Units, source: &str) -> Result<Record> {
         bail!("an AT2 file has 4 header lines; this has {}", header.len());
     }
     let h = header[3];
-    let npts: usize = field(h, "NPTS")
-        .and_then(|s| s.parse().ok())
-        .with_context(|| format!("line 4 gives no NPTS: {h:?}"))?;
+    let npts: usize =
+        field(h, "NPTS").and_then(|s| s.parse().ok()).with_context(|| format!("line 4 gives no NPTS: {h:?}"))?;
     let dt: f64 = field(h, "DT")
         .and_then(|s| s.parse().ok())
         .filter(|d: &f64| *d > 0.0 && d.is_finite())
@@ -95,7 +95,10 @@ pub fn parse_at2(text: &str, units: Units, source: &str) -> Result<Record> {
     for (i, line) in lines.enumerate() {
         for tok in line.split_whitespace() {
             // Fortran writers sometimes use D for the exponent.
-            let v: f64 = tok.replace(['D', 'd'], "E").parse().with_context(|| format!("line {}: {tok:?} is not a number", i + 5))?;
+            let v: f64 = tok
+                .replace(['D', 'd'], "E")
+                .parse()
+                .with_context(|| format!("line {}: {tok:?} is not a number", i + 5))?;
             accel.push(v * units.factor());
         }
     }
@@ -168,10 +171,12 @@ mod tests {
 
     /// A decaying 3 Hz sine sampled at 50 Hz, in g.
     fn record_values() -> Vec<f64> {
-        (0..N).map(|i| {
-            let t = i as f64 * DT;
-            0.3 * (-t / 0.8).exp() * (2.0 * std::f64::consts::PI * 3.0 * t).sin()
-        }).collect()
+        (0..N)
+            .map(|i| {
+                let t = i as f64 * DT;
+                0.3 * (-t / 0.8).exp() * (2.0 * std::f64::consts::PI * 3.0 * t).sin()
+            })
+            .collect()
     }
 
     fn at2_text(per_line: usize) -> String {

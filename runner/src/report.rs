@@ -3,8 +3,8 @@
 
 use crate::batch::{pairs, Outcome, Results};
 use crate::fmu::Fmu;
-use crate::metrics::{Deviation, BAND, TOLERANCE_DB};
 use crate::metrics::psd;
+use crate::metrics::{Deviation, BAND, TOLERANCE_DB};
 use crate::scenario::{Settings, Specimen, M_B};
 use crate::spectra::csd;
 use serde_json::{json, Value as Json};
@@ -149,7 +149,9 @@ fn rows(r: &Results) -> Vec<Vec<String>> {
             let m = &o.metrics;
             let [rd, rf, rr] = dev_cells(Some(&m.vs_reference));
             let [bd, bf, br] = dev_cells(m.vs_bare.as_ref());
-            let ok = |d: Option<&Deviation>| d.map_or("–".into(), |d| if d.within_tolerance { "yes".into() } else { "no".into() });
+            let ok = |d: Option<&Deviation>| {
+                d.map_or("–".into(), |d| if d.within_tolerance { "yes".into() } else { "no".into() })
+            };
             vec![
                 o.scenario.name.clone(),
                 if o.resolved.dob { "on".into() } else { "off".into() },
@@ -169,7 +171,17 @@ fn rows(r: &Results) -> Vec<Vec<String>> {
 }
 
 const HEADER: [&str; 12] = [
-    "scenario", "DOB", "ref: worst dB", "at Hz", "RMS dB", "NRMSE", "±3 dB", "bare: worst dB", "at Hz", "RMS dB", "NRMSE",
+    "scenario",
+    "DOB",
+    "ref: worst dB",
+    "at Hz",
+    "RMS dB",
+    "NRMSE",
+    "±3 dB",
+    "bare: worst dB",
+    "at Hz",
+    "RMS dB",
+    "NRMSE",
     "±3 dB",
 ];
 
@@ -383,13 +395,23 @@ fn specimen_13_2(r: &Results, info: &RunInfo) -> Option<String> {
         let bins = ((f - e.f_n) / df).round();
         match bins {
             0.0 => format!("the PSD bin nearest the specimen's fixed-base frequency {:.2} Hz", e.f_n),
-            b => format!("{} bin{} (Δf = {df:.3} Hz) {} the specimen's fixed-base frequency {:.2} Hz",
-                b.abs(), if b.abs() > 1.0 { "s" } else { "" }, if b < 0.0 { "below" } else { "above" }, e.f_n),
+            b => format!(
+                "{} bin{} (Δf = {df:.3} Hz) {} the specimen's fixed-base frequency {:.2} Hz",
+                b.abs(),
+                if b.abs() > 1.0 { "s" } else { "" },
+                if b < 0.0 { "below" } else { "above" },
+                e.f_n
+            ),
         }
     };
     let others = |f: &dyn Fn(&Estimate) -> String| -> String {
-        let v: Vec<String> = es.iter().filter(|x| x.group != "13.2Hz").map(|x| format!("{} {}", x.group, f(x))).collect();
-        if v.is_empty() { "–".into() } else { v.join(", ") }
+        let v: Vec<String> =
+            es.iter().filter(|x| x.group != "13.2Hz").map(|x| format!("{} {}", x.group, f(x))).collect();
+        if v.is_empty() {
+            "–".into()
+        } else {
+            v.join(", ")
+        }
     };
     let mut s = String::new();
     let _ = writeln!(
@@ -403,8 +425,11 @@ fn specimen_13_2(r: &Results, info: &RunInfo) -> Option<String> {
         off.rms_db,
         p.off.metrics.nrmse_vs_bare.unwrap_or(f64::NAN),
         {
-            let v: Vec<String> = all.iter().filter(|q| q.group != "13.2Hz")
-                .filter_map(|q| Some(format!("{} {:.2} dB", q.group, q.off.metrics.vs_bare.as_ref()?.max_abs_db))).collect();
+            let v: Vec<String> = all
+                .iter()
+                .filter(|q| q.group != "13.2Hz")
+                .filter_map(|q| Some(format!("{} {:.2} dB", q.group, q.off.metrics.vs_bare.as_ref()?.max_abs_db)))
+                .collect();
             v.join(", ")
         },
     );
@@ -512,18 +537,26 @@ pub fn report_md(r: &Results, info: &RunInfo, figures: &[(String, String)]) -> S
     s += "## Settings\n\n";
     let seed = r.outcomes.first().map_or("–".into(), |o| o.resolved.seed.to_string());
     let rows = [
-        ("feedforward preset", format!("`{}` (A_I, V_I, B = {})", info.settings.preset.name(), {
-            let g = info.settings.preset.gains();
-            format!("{}, {}, {}", g[0].1, g[1].1, g[2].1)
-        })),
+        (
+            "feedforward preset",
+            format!("`{}` (A_I, V_I, B = {})", info.settings.preset.name(), {
+                let g = info.settings.preset.gains();
+                format!("{}, {}, {}", g[0].1, g[1].1, g[2].1)
+            }),
+        ),
         ("master algorithm", info.settings.master.name().to_owned()),
         ("communication step h", format!("{} s ({} steps)", r.h, r.steps)),
         ("duration", format!("{} s", r.steps as f64 * r.h)),
         ("reference", info.reference.clone()),
         ("reference seed", seed),
-        ("extra --set", if info.settings.sets.is_empty() { "none".into() } else {
-            info.settings.sets.iter().map(|a| format!("`{a}`")).collect::<Vec<_>>().join(", ")
-        }),
+        (
+            "extra --set",
+            if info.settings.sets.is_empty() {
+                "none".into()
+            } else {
+                info.settings.sets.iter().map(|a| format!("`{a}`")).collect::<Vec<_>>().join(", ")
+            },
+        ),
         ("plant FMU", format!("`{}`, GUID `{}`", info.plant.path.display(), info.plant.guid())),
         ("controller FMU", format!("`{}`, GUID `{}`", info.controller.path.display(), info.controller.guid())),
         ("wall time", format!("{:.1} s for the whole batch", info.wall.as_secs_f64())),

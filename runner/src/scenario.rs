@@ -84,10 +84,9 @@ impl FromStr for Assignment {
     fn from_str(s: &str) -> Result<Self, String> {
         let (lhs, value) =
             s.split_once('=').ok_or_else(|| format!("{s:?} is not FMU.VARIABLE=VALUE, e.g. plant.K_b=1e6"))?;
-        let (fmu, name) = lhs
-            .trim()
-            .split_once('.')
-            .ok_or_else(|| format!("{lhs:?} names no FMU: write plant.{0}, controller.{0} or specimen.{0}", lhs.trim()))?;
+        let (fmu, name) = lhs.trim().split_once('.').ok_or_else(|| {
+            format!("{lhs:?} names no FMU: write plant.{0}, controller.{0} or specimen.{0}", lhs.trim())
+        })?;
         let side = match fmu {
             "plant" | "ShakingTable" => Side::Plant,
             "controller" | "DobController" => Side::Controller,
@@ -278,7 +277,9 @@ fn table_assignments(side: Side, table: &toml::Table, scenario: &str) -> Result<
                 toml::Value::Float(x) => format!("{x:?}"),
                 toml::Value::Integer(i) => i.to_string(),
                 toml::Value::Boolean(b) => b.to_string(),
-                other => bail!("scenario {scenario:?}: {}.{k} = {other} is not a number, boolean or name", side.prefix()),
+                other => {
+                    bail!("scenario {scenario:?}: {}.{k} = {other} is not a number, boolean or name", side.prefix())
+                }
             };
             Ok(Assignment::new(side, k, text))
         })
@@ -385,7 +386,9 @@ impl Builder<'_> {
         let fmu = match a.side {
             Side::Plant => self.plant,
             Side::Controller => self.ctrl,
-            Side::Specimen => self.specimen.ok_or_else(|| anyhow!("{a}: there is no specimen FMU (run --specimen-fmu)"))?,
+            Side::Specimen => {
+                self.specimen.ok_or_else(|| anyhow!("{a}: there is no specimen FMU (run --specimen-fmu)"))?
+            }
         };
         let (vr, value) = fmu.parse_value(&a.name, &a.value).with_context(|| format!("in {a}"))?;
         let list = match a.side {
@@ -427,7 +430,8 @@ impl Builder<'_> {
 /// the others `specimen.*` assignments of --set are skipped (the bare baseline
 /// of `run --specimen-fmu` has no specimen).
 pub fn resolve(plant: &Fmu, ctrl: &Fmu, specimen: Option<&Fmu>, sc: &Scenario, st: &Settings) -> Result<Resolved> {
-    let empty = Resolved { plant: vec![], controller: vec![], specimen: vec![], applied: vec![], dob: true, ts: 0.0, seed: 0 };
+    let empty =
+        Resolved { plant: vec![], controller: vec![], specimen: vec![], applied: vec![], dob: true, ts: 0.0, seed: 0 };
     if sc.specimen_fmu && specimen.is_none() {
         bail!("scenario {:?} needs the specimen FMU", sc.name);
     }

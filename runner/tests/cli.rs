@@ -73,7 +73,12 @@ fn a_short_bare_run_writes_fmpy_csv_and_metrics() {
     assert!(stdout.contains("bare-dob"), "{stdout}");
     let (header, cols) = read_csv(&dir.join("bare-dob.csv"));
     assert!(header.starts_with("\"time\",\"plant.piston_displacement\","), "{header}");
-    for name in ["plant.table_acceleration", "controller.valve_command", "controller.acceleration_reference_used", "controller.dob_command"] {
+    for name in [
+        "plant.table_acceleration",
+        "controller.valve_command",
+        "controller.acceleration_reference_used",
+        "controller.dob_command",
+    ] {
         assert!(header.contains(&format!("\"{name}\"")), "{name} missing from {header}");
     }
     let t = col(&cols, "time");
@@ -121,7 +126,8 @@ fn an_at2_record_is_resampled_and_fed_to_the_controller() {
             0.05 * (-t / 0.8).exp() * (2.0 * std::f64::consts::PI * 3.0 * t).sin()
         })
         .collect();
-    let mut text = String::from("PEER NGA STRONG MOTION DATABASE RECORD\nTEST RECORD\nACCELERATION TIME SERIES IN UNITS OF G\n");
+    let mut text =
+        String::from("PEER NGA STRONG MOTION DATABASE RECORD\nTEST RECORD\nACCELERATION TIME SERIES IN UNITS OF G\n");
     text += &format!("NPTS=  {n}, DT=   .0200 SEC\n");
     for chunk in x.chunks(5) {
         text += &chunk.iter().map(|v| format!("{v:e}")).collect::<Vec<_>>().join("  ");
@@ -143,16 +149,36 @@ fn an_at2_record_is_resampled_and_fed_to_the_controller() {
     }
     let m = metrics(&dir);
     assert!(m["settings"]["reference"].as_str().unwrap().contains("test.AT2"));
-    assert!(m["scenarios"][0]["parameters"].as_array().unwrap().iter().any(|p| p == "controller.reference_source = external (1)"));
+    assert!(m["scenarios"][0]["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .any(|p| p == "controller.reference_source = external (1)"));
 }
 
 #[test]
 fn a_misspelt_parameter_is_refused_with_suggestions() {
-    let out = shaketable(&["run", "--duration", "2", "--no-csv", "--set", "plant.K_bb=1e6", "--out", tmp("typo").to_str().unwrap()]);
+    let out = shaketable(&[
+        "run",
+        "--duration",
+        "2",
+        "--no-csv",
+        "--set",
+        "plant.K_bb=1e6",
+        "--out",
+        tmp("typo").to_str().unwrap(),
+    ]);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("no variable named \"K_bb\"") && err.contains("K_b"), "{err}");
-    let out = shaketable(&["run", "--no-csv", "--set", "plant.specimen_model=wobbly", "--out", tmp("enum").to_str().unwrap()]);
+    let out = shaketable(&[
+        "run",
+        "--no-csv",
+        "--set",
+        "plant.specimen_model=wobbly",
+        "--out",
+        tmp("enum").to_str().unwrap(),
+    ]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("linear (2)"), "{err}");
 }
@@ -160,7 +186,14 @@ fn a_misspelt_parameter_is_refused_with_suggestions() {
 #[test]
 fn info_lists_both_fmus_variables() {
     let stdout = ok(&["info"]);
-    for s in ["ShakingTable", "DobController", "table_acceleration_sensor", "reference_source", "Enumeration(SpecimenModel)", "m/s2"] {
+    for s in [
+        "ShakingTable",
+        "DobController",
+        "table_acceleration_sensor",
+        "reference_source",
+        "Enumeration(SpecimenModel)",
+        "m/s2",
+    ] {
         assert!(stdout.contains(s), "info does not mention {s}");
     }
 }

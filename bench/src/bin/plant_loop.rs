@@ -42,6 +42,9 @@ fn main() -> Result<(), String> {
         check = std::hint::black_box(steps(&mut p, &rec.commands[..n]));
         best = best.min(began.elapsed());
     }
-    println!("{n} steps, {:.1} ns per step (fastest of {passes} passes; check {check:e})", best.as_nanos() as f64 / n as f64);
+    println!(
+        "{n} steps, {:.1} ns per step (fastest of {passes} passes; check {check:e})",
+        best.as_nanos() as f64 / n as f64
+    );
     Ok(())
 }

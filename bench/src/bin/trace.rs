@@ -16,7 +16,8 @@ fn scenarios() -> Vec<(Scenario, f64)> {
     let mut v: Vec<(Scenario, f64)> = Specimen::ALL.iter().map(|&s| (Scenario::new(s, true), H)).collect();
     // The drift inside the second: its kinks, the Hermite force, both ends.
     assert_eq!(v[4].0.specimen, Specimen::Degrading);
-    v[4].0.extra = vec![("plant", "degrading_t_start", Value::Real(0.2)), ("plant", "degrading_t_end", Value::Real(0.8))];
+    v[4].0.extra =
+        vec![("plant", "degrading_t_start", Value::Real(0.2)), ("plant", "degrading_t_end", Value::Real(0.8))];
     v.push((Scenario::new(Specimen::None, false), H));
     v.push((Scenario::new(Specimen::Linear6_6, false), H));
     // Five controller samples and five plant sub-steps per communication step.
@@ -48,7 +49,8 @@ fn main() -> Result<(), String> {
     let (plant, controller) = match args.as_slice() {
         [] => bench::packaged()?,
         [p, c] => {
-            owned = (bench::unpacked_at(Path::new(p), "ShakingTable")?, bench::unpacked_at(Path::new(c), "DobController")?);
+            owned =
+                (bench::unpacked_at(Path::new(p), "ShakingTable")?, bench::unpacked_at(Path::new(c), "DobController")?);
             (&owned.0, &owned.1)
         }
         _ => return Err("usage: trace [PLANT_DIR CONTROLLER_DIR]".into()),
@@ -61,7 +63,9 @@ fn main() -> Result<(), String> {
         let rows = bench::trace(plant, controller, &sc, h, steps)?;
         if let Some(dir) = &dump {
             let bytes: Vec<u8> = rows.iter().flat_map(|v| v.to_le_bytes()).collect();
-            std::fs::create_dir_all(dir).and_then(|()| std::fs::write(dir.join(format!("{i}.f64")), bytes)).map_err(|e| e.to_string())?;
+            std::fs::create_dir_all(dir)
+                .and_then(|()| std::fs::write(dir.join(format!("{i}.f64")), bytes))
+                .map_err(|e| e.to_string())?;
         }
         let last = &rows[rows.len() - 16..];
         println!("{:<24} h={h:<7} {:016x}  last: a_t={:+.6e} V_e={:+.6e}", sc.name(), fnv1a(&rows), last[2], last[10]);

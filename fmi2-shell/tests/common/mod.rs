@@ -31,16 +31,106 @@ pub const TAU2: u32 = 8;
 pub const PANIC_AT: u32 = 9;
 
 static VARS: &[Variable] = &[
-    Variable { vr: U, name: "u", kind: Kind::Real { unit: Some("V"), start: Some(0.0), min: None, max: None }, causality: Input, variability: Continuous, initial: None, description: "input", depends_on: None },
-    Variable { vr: Y, name: "y", kind: Kind::Real { unit: Some("V"), start: None, min: None, max: None }, causality: Output, variability: Continuous, initial: Some(Initial::Calculated), description: "output", depends_on: Some(&["u"]) },
-    Variable { vr: TAU, name: "tau", kind: Kind::Real { unit: Some("s"), start: Some(1.0), min: Some(0.0), max: Some(100.0) }, causality: Parameter, variability: Fixed, initial: None, description: "time constant", depends_on: None },
-    Variable { vr: D, name: "d", kind: Kind::Real { unit: None, start: Some(0.5), min: None, max: None }, causality: Parameter, variability: Tunable, initial: None, description: "feedthrough", depends_on: None },
-    Variable { vr: MODE, name: "mode", kind: Kind::Enumeration { type_name: "Mode", start: Some(1) }, causality: Parameter, variability: Fixed, initial: None, description: "mode", depends_on: None },
-    Variable { vr: COUNT, name: "count", kind: Kind::Integer { start: Some(3), min: Some(0), max: Some(10) }, causality: Parameter, variability: Fixed, initial: None, description: "count", depends_on: None },
-    Variable { vr: FLAG, name: "flag", kind: Kind::Boolean { start: Some(false) }, causality: Parameter, variability: Tunable, initial: None, description: "flag", depends_on: None },
-    Variable { vr: LABEL, name: "label", kind: Kind::String { start: Some("lag") }, causality: Parameter, variability: Fixed, initial: None, description: "label", depends_on: None },
-    Variable { vr: TAU2, name: "tau_doubled", kind: Kind::Real { unit: Some("s"), start: None, min: None, max: None }, causality: CalculatedParameter, variability: Fixed, initial: Some(Initial::Calculated), description: "2 tau", depends_on: None },
-    Variable { vr: PANIC_AT, name: "panic_at", kind: Kind::Real { unit: Some("s"), start: Some(-1.0), min: None, max: None }, causality: Parameter, variability: Fixed, initial: None, description: "a step past this time panics (tests the shell's catch_unwind)", depends_on: None },
+    Variable {
+        vr: U,
+        name: "u",
+        kind: Kind::Real { unit: Some("V"), start: Some(0.0), min: None, max: None },
+        causality: Input,
+        variability: Continuous,
+        initial: None,
+        description: "input",
+        depends_on: None,
+    },
+    Variable {
+        vr: Y,
+        name: "y",
+        kind: Kind::Real { unit: Some("V"), start: None, min: None, max: None },
+        causality: Output,
+        variability: Continuous,
+        initial: Some(Initial::Calculated),
+        description: "output",
+        depends_on: Some(&["u"]),
+    },
+    Variable {
+        vr: TAU,
+        name: "tau",
+        kind: Kind::Real { unit: Some("s"), start: Some(1.0), min: Some(0.0), max: Some(100.0) },
+        causality: Parameter,
+        variability: Fixed,
+        initial: None,
+        description: "time constant",
+        depends_on: None,
+    },
+    Variable {
+        vr: D,
+        name: "d",
+        kind: Kind::Real { unit: None, start: Some(0.5), min: None, max: None },
+        causality: Parameter,
+        variability: Tunable,
+        initial: None,
+        description: "feedthrough",
+        depends_on: None,
+    },
+    Variable {
+        vr: MODE,
+        name: "mode",
+        kind: Kind::Enumeration { type_name: "Mode", start: Some(1) },
+        causality: Parameter,
+        variability: Fixed,
+        initial: None,
+        description: "mode",
+        depends_on: None,
+    },
+    Variable {
+        vr: COUNT,
+        name: "count",
+        kind: Kind::Integer { start: Some(3), min: Some(0), max: Some(10) },
+        causality: Parameter,
+        variability: Fixed,
+        initial: None,
+        description: "count",
+        depends_on: None,
+    },
+    Variable {
+        vr: FLAG,
+        name: "flag",
+        kind: Kind::Boolean { start: Some(false) },
+        causality: Parameter,
+        variability: Tunable,
+        initial: None,
+        description: "flag",
+        depends_on: None,
+    },
+    Variable {
+        vr: LABEL,
+        name: "label",
+        kind: Kind::String { start: Some("lag") },
+        causality: Parameter,
+        variability: Fixed,
+        initial: None,
+        description: "label",
+        depends_on: None,
+    },
+    Variable {
+        vr: TAU2,
+        name: "tau_doubled",
+        kind: Kind::Real { unit: Some("s"), start: None, min: None, max: None },
+        causality: CalculatedParameter,
+        variability: Fixed,
+        initial: Some(Initial::Calculated),
+        description: "2 tau",
+        depends_on: None,
+    },
+    Variable {
+        vr: PANIC_AT,
+        name: "panic_at",
+        kind: Kind::Real { unit: Some("s"), start: Some(-1.0), min: None, max: None },
+        causality: Parameter,
+        variability: Fixed,
+        initial: None,
+        description: "a step past this time panics (tests the shell's catch_unwind)",
+        depends_on: None,
+    },
 ];
 
 static ENUMS: &[EnumType] = &[EnumType {
@@ -141,16 +231,26 @@ impl Inst {
         let n = CString::new(name).unwrap();
         let g = CString::new(api::guid::<Lag>()).unwrap();
         // SAFETY: valid strings and callbacks.
-        let c = unsafe { api::instantiate::<Lag>(n.as_ptr(), fmi2CoSimulation, g.as_ptr(), std::ptr::null(), cb, 0, 1) };
+        let c =
+            unsafe { api::instantiate::<Lag>(n.as_ptr(), fmi2CoSimulation, g.as_ptr(), std::ptr::null(), cb, 0, 1) };
         assert!(!c.is_null());
         Inst { c, name: name.into() }
     }
     pub fn init(&self, stop: Option<f64>) {
         // SAFETY: live instance.
         unsafe {
-            assert_eq!(api::setup_experiment::<Lag>(self.c, 0, 0.0, 0.0, stop.is_some() as i32, stop.unwrap_or(0.0)), fmi2Status::fmi2OK);
-            assert_eq!(api::simple::<Lag>(self.c, fmi2_shell::states::Call::EnterInitializationMode), fmi2Status::fmi2OK);
-            assert_eq!(api::simple::<Lag>(self.c, fmi2_shell::states::Call::ExitInitializationMode), fmi2Status::fmi2OK);
+            assert_eq!(
+                api::setup_experiment::<Lag>(self.c, 0, 0.0, 0.0, stop.is_some() as i32, stop.unwrap_or(0.0)),
+                fmi2Status::fmi2OK
+            );
+            assert_eq!(
+                api::simple::<Lag>(self.c, fmi2_shell::states::Call::EnterInitializationMode),
+                fmi2Status::fmi2OK
+            );
+            assert_eq!(
+                api::simple::<Lag>(self.c, fmi2_shell::states::Call::ExitInitializationMode),
+                fmi2Status::fmi2OK
+            );
         }
     }
     pub fn set_real(&self, vr: u32, x: f64) -> fmi2Status {

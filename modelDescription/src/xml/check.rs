@@ -83,14 +83,21 @@ fn check_variable(d: &mut Diffs, sv: &ScalarVariable, v: &Variable) {
     d.eq(&format!("{c}: description"), &text(&sv.description), &v.description);
     // Absent attributes take the standard's defaults.
     d.eq(&format!("{c}: causality"), &sv.causality.as_deref().unwrap_or("local"), &causality_name(v.causality));
-    d.eq(&format!("{c}: variability"), &sv.variability.as_deref().unwrap_or("continuous"), &variability_name(v.variability));
+    d.eq(
+        &format!("{c}: variability"),
+        &sv.variability.as_deref().unwrap_or("continuous"),
+        &variability_name(v.variability),
+    );
     let want_initial = effective_initial(v).ok().flatten().map(initial_name);
     let default = effective_initial(&Variable { initial: None, ..*v }).ok().flatten().map(initial_name);
     let got_initial = sv.initial.as_deref().or(default);
     d.eq(&format!("{c}: initial"), &got_initial, &want_initial);
-    let elements = [sv.real.is_some(), sv.integer.is_some(), sv.boolean.is_some(), sv.string.is_some(), sv.enumeration.is_some()];
+    let elements =
+        [sv.real.is_some(), sv.integer.is_some(), sv.boolean.is_some(), sv.string.is_some(), sv.enumeration.is_some()];
     if elements.iter().filter(|x| **x).count() != 1 {
-        d.push(format!("{c}: needs exactly one type element, has {elements:?} (Real, Integer, Boolean, String, Enumeration)"));
+        d.push(format!(
+            "{c}: needs exactly one type element, has {elements:?} (Real, Integer, Boolean, String, Enumeration)"
+        ));
     }
     match (v.kind, sv) {
         (Kind::Real { unit, start, min, max }, ScalarVariable { real: Some(r), .. }) => {
@@ -103,7 +110,9 @@ fn check_variable(d: &mut Diffs, sv: &ScalarVariable, v: &Variable) {
         (Kind::Integer { start, min, max }, ScalarVariable { integer: Some(i), .. }) => {
             d.eq(&format!("{c}: (start, min, max)"), &(i.start, i.min, i.max), &(start, min, max));
         }
-        (Kind::Boolean { start }, ScalarVariable { boolean: Some(b), .. }) => d.eq(&format!("{c}: start"), &b.start, &start),
+        (Kind::Boolean { start }, ScalarVariable { boolean: Some(b), .. }) => {
+            d.eq(&format!("{c}: start"), &b.start, &start)
+        }
         (Kind::String { start }, ScalarVariable { string: Some(s), .. }) => {
             d.eq(&format!("{c}: start"), &s.start.as_deref(), &start)
         }
@@ -145,12 +154,16 @@ fn check_structure(d: &mut Diffs, info: &ModelInfo, ms: &ModelStructure) {
     d.eq("ModelStructure/Outputs (index, dependencies)", &got_outputs, &outputs);
     for u in list(&ms.outputs) {
         let n = u.dependency_indices().ok().flatten().map_or(0, |x| x.len());
-        let kinds: Vec<String> = u.dependencies_kind.iter().flat_map(|k| k.split_whitespace()).map(String::from).collect();
+        let kinds: Vec<String> =
+            u.dependencies_kind.iter().flat_map(|k| k.split_whitespace()).map(String::from).collect();
         if u.dependencies_kind.is_some() && kinds.len() != n {
             d.push(format!("Outputs Unknown {}: {} dependencies but {} dependenciesKind", u.index, n, kinds.len()));
         }
         if let Some(k) = kinds.iter().find(|k| k.as_str() != "dependent") {
-            d.push(format!("Outputs Unknown {}: dependenciesKind {k:?}, the table only supports \"dependent\"", u.index));
+            d.push(format!(
+                "Outputs Unknown {}: dependenciesKind {k:?}, the table only supports \"dependent\"",
+                u.index
+            ));
         }
     }
     d.eq("ModelStructure/Derivatives", &list(&ms.derivatives).len(), &0);

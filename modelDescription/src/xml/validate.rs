@@ -76,7 +76,12 @@ fn check_model(info: &ModelInfo, errors: &mut Vec<String>) {
     if info.model_name.is_empty() {
         errors.push("modelName is empty".into());
     }
-    for (what, s) in [("modelName", info.model_name), ("description", info.description), ("author", info.author), ("version", info.version)] {
+    for (what, s) in [
+        ("modelName", info.model_name),
+        ("description", info.description),
+        ("author", info.author),
+        ("version", info.version),
+    ] {
         check_text(what, s, errors);
     }
     let e = info.default_experiment;

@@ -14,7 +14,14 @@ pub const SPECIMEN_MODEL: EnumType = EnumType {
     ],
 };
 
-const fn real(vr: u32, name: &'static str, unit: &'static str, start: Option<f64>, c: Causality, v: Variability) -> Variable {
+const fn real(
+    vr: u32,
+    name: &'static str,
+    unit: &'static str,
+    start: Option<f64>,
+    c: Causality,
+    v: Variability,
+) -> Variable {
     Variable {
         vr,
         name,

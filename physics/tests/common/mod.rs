@@ -33,14 +33,7 @@ pub type Abs = [f64; 9];
 pub fn k_b(s: &Specimen, t: f64) -> f64 {
     match *s {
         Specimen::Linear { k_b, .. } => k_b,
-        Specimen::Degrading {
-            m_b,
-            f_start,
-            f_end,
-            t_start,
-            t_end,
-            ..
-        } => {
+        Specimen::Degrading { m_b, f_start, f_end, t_start, t_end, .. } => {
             let tc = t.clamp(t_start, t_end);
             let f = f_start + (f_end - f_start) * (tc - t_start) / (t_end - t_start);
             m_b * (TAU * f).powi(2)
@@ -126,11 +119,7 @@ pub fn rel_err(a: &[Abs], b: &[Abs]) -> f64 {
         if scale == 0.0 {
             continue;
         }
-        let e = a
-            .iter()
-            .zip(b)
-            .map(|(x, y)| (x[i] - y[i]).abs())
-            .fold(0.0, f64::max);
+        let e = a.iter().zip(b).map(|(x, y)| (x[i] - y[i]).abs()).fold(0.0, f64::max);
         worst = worst.max(e / scale);
     }
     worst
@@ -138,8 +127,5 @@ pub fn rel_err(a: &[Abs], b: &[Abs]) -> f64 {
 
 /// "1.23e-4, 5.6e-7, ..." for printing measured numbers.
 pub fn sci(v: &[f64]) -> String {
-    v.iter()
-        .map(|x| format!("{x:.3e}"))
-        .collect::<Vec<_>>()
-        .join(", ")
+    v.iter().map(|x| format!("{x:.3e}")).collect::<Vec<_>>().join(", ")
 }

@@ -434,17 +434,22 @@ fn free_in_every_state() {
             i.free();
             case();
         }
-        // With an FMU state still allocated: the state stays usable through
-        // another instance and is freed there.
+        // With an FMU state still allocated: fmi2FreeInstance frees it (FMI
+        // 2.0 §2.1.5, all memory the instance allocated), so through another
+        // instance it is an unknown handle, refused with a message, not a
+        // use after free.
         let mut a = Instance::new(fmu, "free-a");
         a.init_quick();
         a.drive(2);
-        let (_, st) = a.get_state();
+        let (_, mut st) = a.get_state();
         a.free();
         let b = Instance::new(fmu, "free-b");
-        assert_eq!(b.set_state(&st), OK, "an FMU state outlives the instance it came from: {}", b.last());
-        st.free_with(&b);
+        assert_eq!(b.set_state(&st), ERROR, "a freed instance's FMU state was accepted");
+        assert!(b.last().contains("not a live FMU state"), "{}", b.last());
         b.free();
+        let c = Instance::new(fmu, "free-c");
+        assert_eq!(c.free_state(&mut st), ERROR, "a freed instance's FMU state was freed again");
+        c.free();
         case();
         // fmi2FreeInstance(NULL) is a no-op.
         // SAFETY: NULL is what the case passes.
@@ -1300,9 +1305,9 @@ fn corrupt_serialized_states_are_refused() {
         // Wrong format version (the shell's documented layout, fmustate.rs: magic
         // b"FMI2SHST", then the version as u32 LE), with a valid checksum, so that
         // the version is what is refused.
-        // The current version is 2 (1 is the layout before the plant carried
-        // its damage values).
-        for v in [0u32, 1, 3, 99, u32::MAX] {
+        // The current version is 3 (2 is the layout before the shell kept the
+        // elapsed time and the inputs set after initialization).
+        for v in [0u32, 1, 2, 4, 99, u32::MAX] {
             let mut bad = bytes.clone();
             bad[8..12].copy_from_slice(&v.to_le_bytes());
             let body = bad.len() - 4;

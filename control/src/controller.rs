@@ -178,6 +178,28 @@ impl Controller {
         &self.dob
     }
 
+    /// What each entry of [`Controller::states`] is, for messages.
+    pub const STATE_NAMES: [&'static str; 18] = [
+        "feedforward, state 1",
+        "feedforward, state 2",
+        "velocity filter 1/(1 + tau_int s)",
+        "G_B section 1, state 1",
+        "G_B section 1, state 2",
+        "G_B section 2, state 1",
+        "G_B section 2, state 2",
+        "G_B section 3, state 1",
+        "G_B section 3, state 2",
+        "G_B section 4, state 1",
+        "G_B section 4, state 2",
+        "G_B section 5, state 1",
+        "G_B section 5, state 2",
+        "G_B section 6, state 1",
+        "G_B section 6, state 2",
+        "G_L N/A_a, state 1",
+        "G_L N/A_a, state 2",
+        "G_L N/A_a, state 3",
+    ];
+
     /// Every filter state, flattened (2 feedforward + 1 velocity + 15 DOB),
     /// for continuity checks.
     pub fn states(&self) -> [f64; 18] {

@@ -243,6 +243,11 @@ pub unsafe fn free_instance<M: Model>(c: fmi2Component) {
         comp.inst.logger.error("fmi2FreeInstance is not allowed while a step is in progress");
         return;
     }
+    for p in fmustate::take_owned_by(c as usize) {
+        // SAFETY: registered by this instance's get or deserialize, so a live
+        // Box<Handle<M>> that nothing else frees once unregistered.
+        drop(unsafe { Box::from_raw(p as *mut Handle<M>) });
+    }
     comp.tag = 0;
     // SAFETY: `c` came from Box::into_raw in `instantiate` and is freed once (the tag
     // was cleared, so a second free of the same pointer is refused by `component`
@@ -512,7 +517,7 @@ pub unsafe fn get_fmu_state<M: Model>(c: fmi2Component, state: *mut fmi2FMUstate
             if existing.is_null() {
                 let h = Box::new(Handle { guid: guid::<M>(), snapshot });
                 let p = Box::into_raw(h);
-                fmustate::register(p as usize);
+                fmustate::register(p as usize, c as usize);
                 *state = p as fmi2FMUstate;
             } else {
                 handle::<M>(existing, call)?.snapshot = snapshot;
@@ -639,7 +644,7 @@ pub unsafe fn deserialize_fmu_state<M: Model>(
             let existing = *state;
             if existing.is_null() {
                 let p = Box::into_raw(Box::new(Handle { guid: guid::<M>(), snapshot }));
-                fmustate::register(p as usize);
+                fmustate::register(p as usize, c as usize);
                 *state = p as fmi2FMUstate;
             } else {
                 handle::<M>(existing, call)?.snapshot = snapshot;

@@ -7,17 +7,20 @@
 use crate::instance::Snapshot;
 use crate::model::{Model, Values};
 use crate::states::State;
-use std::collections::BTreeSet;
+use std::collections::BTreeMap;
 use std::sync::Mutex;
 
 const MAGIC: &[u8; 8] = b"FMI2SHST";
 /// Bump when [`Snapshot`] or a model's saved fields change meaning.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
-/// Addresses of the live FMU-state handles of this library. fmi2SetFMUstate and
-/// fmi2FreeFMUstate look a pointer up here before touching it, so that a stale or
-/// foreign pointer is an error, not undefined behaviour.
-static LIVE: Mutex<BTreeSet<usize>> = Mutex::new(BTreeSet::new());
+/// The live FMU-state handles of this library, each with the address of the
+/// instance that made it. fmi2SetFMUstate and fmi2FreeFMUstate look a pointer
+/// up here before touching it, so that a stale or foreign pointer is an error,
+/// not undefined behaviour; fmi2FreeInstance frees the handles its instance
+/// made and the master did not free (FMI 2.0 §2.1.5: it frees all memory the
+/// instance allocated).
+static LIVE: Mutex<BTreeMap<usize, usize>> = Mutex::new(BTreeMap::new());
 
 /// The handle behind an `fmi2FMUstate`: the snapshot and the GUID it belongs to.
 pub struct Handle<M: Model> {
@@ -25,16 +28,26 @@ pub struct Handle<M: Model> {
     pub snapshot: Snapshot<M>,
 }
 
-pub fn register(ptr: usize) {
-    LIVE.lock().unwrap_or_else(|e| e.into_inner()).insert(ptr);
+pub fn register(ptr: usize, owner: usize) {
+    LIVE.lock().unwrap_or_else(|e| e.into_inner()).insert(ptr, owner);
 }
 
 pub fn is_live(ptr: usize) -> bool {
-    LIVE.lock().unwrap_or_else(|e| e.into_inner()).contains(&ptr)
+    LIVE.lock().unwrap_or_else(|e| e.into_inner()).contains_key(&ptr)
 }
 
 pub fn unregister(ptr: usize) -> bool {
-    LIVE.lock().unwrap_or_else(|e| e.into_inner()).remove(&ptr)
+    LIVE.lock().unwrap_or_else(|e| e.into_inner()).remove(&ptr).is_some()
+}
+
+/// Unregisters and returns the handles `owner` made.
+pub fn take_owned_by(owner: usize) -> Vec<usize> {
+    let mut live = LIVE.lock().unwrap_or_else(|e| e.into_inner());
+    let owned: Vec<usize> = live.iter().filter(|(_, o)| **o == owner).map(|(p, _)| *p).collect();
+    for p in &owned {
+        live.remove(p);
+    }
+    owned
 }
 
 pub fn serialize<M: Model>(guid: &str, s: &Snapshot<M>) -> Result<Vec<u8>, String> {
@@ -95,9 +108,10 @@ pub fn deserialize<M: Model>(guid: &str, bytes: &[u8]) -> Result<Snapshot<M>, St
             plen
         ));
     }
-    let s: Snapshot<M> =
+    let mut s: Snapshot<M> =
         postcard::from_bytes(rest).map_err(|e| format!("the serialized FMU state does not decode: {e}"))?;
     check_shape::<M>(&s)?;
+    s.validate()?;
     Ok(s)
 }
 
@@ -109,6 +123,7 @@ fn check_shape<M: Model>(s: &Snapshot<M>) -> Result<(), String> {
         || v.integer.len() != fresh.integer.len()
         || v.boolean.len() != fresh.boolean.len()
         || v.string.len() != fresh.string.len()
+        || v.set_after_init.len() != fresh.set_after_init.len()
     {
         return Err("the serialized FMU state does not fit this FMU's variables".into());
     }

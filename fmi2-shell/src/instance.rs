@@ -6,7 +6,7 @@
 
 use crate::ffi::fmi2Status;
 use crate::logging::{CallLog, Logger};
-use crate::model::{Model, Values};
+use crate::model::{Model, StepTime, Values};
 use crate::states::{Call, State};
 use model_description::{BaseType, Causality, Initial, Kind, Variability, Variable};
 use serde::{Deserialize, Serialize};
@@ -22,6 +22,10 @@ pub struct Snapshot<M: Model> {
     pub time: f64,
     pub start_time: f64,
     pub stop_time: Option<f64>,
+    /// Time since the start, the exact sum of the step sizes taken.
+    pub elapsed: Elapsed,
+    /// The last communication step size (0 before the first step).
+    pub last_step: f64,
     pub values: Values,
     pub model: Option<M>,
     /// Parameters changed since `model` was built (initialization mode only).
@@ -31,17 +35,86 @@ pub struct Snapshot<M: Model> {
 }
 
 impl<M: Model> Snapshot<M> {
+    /// A snapshot decoded from bytes is checked as set values are: times
+    /// finite, every value finite and in its range, enumerations valid; then
+    /// the model checks its own state against the parameters.
+    pub fn validate(&mut self) -> Result<(), String> {
+        let what = "the serialized FMU state";
+        for (name, t) in [("time", self.time), ("startTime", self.start_time), ("stepSize", self.last_step)] {
+            if !t.is_finite() {
+                return Err(format!("{what} has {name} = {t}, not a finite number"));
+            }
+        }
+        if let Some(stop) = self.stop_time.filter(|s| !(s.is_finite() && *s >= self.start_time)) {
+            return Err(format!("{what} has stopTime = {stop}, not finite and >= startTime = {}", self.start_time));
+        }
+        if !self.elapsed.is_finite() {
+            return Err(format!("{what} has an elapsed time {:?}, not a finite number >= 0", self.elapsed));
+        }
+        let call = Call::DeSerializeFMUstate;
+        let v = &self.values;
+        for var in M::info().variables {
+            let i = var.vr as usize;
+            let settable = matches!(var.causality, Causality::Parameter | Causality::Input);
+            let checked = match var.kind.base_type() {
+                BaseType::Real if settable => Instance::<M>::check_real(call, var, v.real[i]),
+                BaseType::Real if !v.real[i].is_finite() => {
+                    Err(format!("{}: {} = {} is not a finite number", call.name(), var.name, v.real[i]))
+                }
+                BaseType::Integer => Instance::<M>::check_integer(call, var, v.integer[i]),
+                _ => Ok(()),
+            };
+            checked.map_err(|e| format!("{what} is refused: {e}"))?;
+        }
+        if let Some(m) = self.model.as_mut() {
+            m.restored(&self.values).map_err(|e| format!("{what} is refused: {e}"))?;
+        }
+        Ok(())
+    }
+
     pub fn fresh() -> Self {
         Snapshot {
             state: State::Instantiated,
             time: 0.0,
             start_time: 0.0,
             stop_time: None,
+            elapsed: Elapsed::ZERO,
+            last_step: 0.0,
             values: Values::from_start(M::info()),
             model: None,
             model_stale: true,
             outputs_stale: true,
         }
+    }
+}
+
+/// A sum of step sizes kept as an unevaluated pair hi + lo (Knuth's
+/// two-sum), so that n steps of h sum to n·h rounded once: the same bits as a
+/// master's t = n·h when the start is 0, and independent of the start time.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Elapsed {
+    hi: f64,
+    lo: f64,
+}
+
+impl Elapsed {
+    pub const ZERO: Elapsed = Elapsed { hi: 0.0, lo: 0.0 };
+
+    pub fn value(self) -> f64 {
+        self.hi
+    }
+
+    pub fn add(&mut self, h: f64) {
+        let s = self.hi + h;
+        let b = s - self.hi;
+        let err = (self.hi - (s - b)) + (h - b);
+        let lo = self.lo + err;
+        self.hi = s + lo;
+        self.lo = lo - (self.hi - s);
+    }
+
+    fn is_finite(self) -> bool {
+        self.hi.is_finite() && self.lo.is_finite() && self.hi >= 0.0
     }
 }
 
@@ -53,6 +126,9 @@ pub struct Instance<M: Model> {
     slots: Vec<Slot>,
     /// Keeps the strings handed out by fmi2GetString alive until the next call.
     strings: Vec<CString>,
+    /// Value references of the Reals the model calculates (outputs,
+    /// calculated parameters, locals), checked finite after each calculation.
+    calculated_reals: Vec<u32>,
 }
 
 /// One value reference, digested from its [`Variable`] so that a get or set that
@@ -135,12 +211,26 @@ fn settable(call: Call, var: &Variable, state: State) -> Result<(), String> {
     }
 }
 
-/// Communication points are compared with this relative tolerance, so that a
-/// master computing t = n·h and one summing h both match.
-const TIME_TOL: f64 = 1e-9;
+/// Communication points that differ by at most this many units in the last
+/// place of the larger are the same point: a master computing t = n·h, one
+/// summing h and one converting integer nanoseconds differ by one or two.
+/// The tolerance scales with t's own resolution, not with t, so that no
+/// magnitude of t lets a gap of many steps pass.
+const TIME_ULPS: f64 = 16.0;
+/// ... and a gap this small a fraction of the step (a master's decimal h).
+const TIME_STEP_TOL: f64 = 1e-9;
 
-fn time_eq(a: f64, b: f64) -> bool {
-    (a - b).abs() <= TIME_TOL * a.abs().max(b.abs()).max(1.0)
+fn ulp(x: f64) -> f64 {
+    let x = x.abs();
+    if x == 0.0 {
+        f64::from_bits(1)
+    } else {
+        f64::from_bits(x.to_bits() + 1) - x
+    }
+}
+
+fn time_eq(a: f64, b: f64, step: f64) -> bool {
+    (a - b).abs() <= TIME_ULPS * ulp(a.abs().max(b.abs())) + TIME_STEP_TOL * step
 }
 
 fn causality_name(c: Causality) -> &'static str {
@@ -171,7 +261,13 @@ impl<M: Model> Instance<M> {
         for (i, v) in info.variables.iter().enumerate() {
             slots[v.vr as usize] = Slot::of(i, v);
         }
-        Instance { logger, s: Snapshot::fresh(), slots, strings: Vec::new() }
+        let calculated_reals = info
+            .variables
+            .iter()
+            .filter(|v| v.kind.base_type() == BaseType::Real && slots[v.vr as usize].calculated)
+            .map(|v| v.vr)
+            .collect();
+        Instance { logger, s: Snapshot::fresh(), slots, strings: Vec::new(), calculated_reals }
     }
 
     pub fn state(&self) -> State {
@@ -291,10 +387,14 @@ impl<M: Model> Instance<M> {
             }
         }
         self.s.outputs_stale = true;
+        let after_init = self.s.state == State::StepComplete;
         if !parameters {
             // Inputs only (a master's every step): nothing else to do.
             for (&vr, &x) in vrs.iter().zip(xs) {
                 self.s.values.real[vr as usize] = x;
+                if after_init {
+                    self.s.values.set_after_init[vr as usize] = true;
+                }
             }
             return Ok(fmi2Status::fmi2OK);
         }
@@ -302,6 +402,7 @@ impl<M: Model> Instance<M> {
             let i = vr as usize;
             if !self.slots[i].parameter {
                 self.s.values.real[i] = x;
+                self.s.values.set_after_init[i] |= after_init;
                 continue;
             }
             let var = self.variable(call, vr, BaseType::Real)?;
@@ -391,7 +492,7 @@ impl<M: Model> Instance<M> {
         match self.s.state {
             State::InitializationMode => {
                 if self.s.model_stale || self.s.model.is_none() {
-                    let m = M::new(&self.s.values, self.s.start_time).map_err(|e| format!("{}: {e}", call.name()))?;
+                    let m = M::new(&self.s.values).map_err(|e| format!("{}: {e}", call.name()))?;
                     self.s.model = Some(m);
                     self.s.model_stale = false;
                 }
@@ -402,9 +503,35 @@ impl<M: Model> Instance<M> {
         }
         if let Some(m) = self.s.model.as_mut() {
             m.calculate(&mut self.s.values);
+            self.check_outputs_finite(call)?;
             self.s.outputs_stale = false;
         }
         Ok(())
+    }
+
+    /// No output is ever handed out non-finite: the step that produced it is
+    /// an error, with the inputs that led there.
+    fn check_outputs_finite(&self, call: Call) -> Result<(), String> {
+        let v = &self.s.values;
+        let Some(&bad) = self.calculated_reals.iter().find(|&&vr| !v.real[vr as usize].is_finite()) else {
+            return Ok(());
+        };
+        let info = M::info();
+        let name = |vr: u32| info.by_vr(vr).map_or("?", |v| v.name);
+        let inputs: Vec<String> = info
+            .variables
+            .iter()
+            .filter(|x| x.causality == Causality::Input && x.kind.base_type() == BaseType::Real)
+            .map(|x| format!("{} = {:e}", x.name, v.real[x.vr as usize]))
+            .collect();
+        Err(format!(
+            "{}: at t = {} s the output {} = {} is not a finite number (inputs: {}); the model diverged",
+            call.name(),
+            self.s.time,
+            name(bad),
+            v.real[bad as usize],
+            inputs.join(", ")
+        ))
     }
 
     /// Checks every value reference of a get first, so a refused call writes
@@ -474,6 +601,7 @@ impl<M: Model> Instance<M> {
         }
         self.s.start_time = start;
         self.s.time = start;
+        self.s.elapsed = Elapsed::ZERO;
         self.s.stop_time = stop;
         Ok(fmi2Status::fmi2OK)
     }
@@ -481,6 +609,8 @@ impl<M: Model> Instance<M> {
     pub fn enter_initialization_mode(&mut self) -> CallResult {
         self.s.state = State::InitializationMode;
         self.s.time = self.s.start_time;
+        self.s.elapsed = Elapsed::ZERO;
+        self.s.last_step = 0.0;
         self.s.model_stale = true;
         self.s.outputs_stale = true;
         Ok(fmi2Status::fmi2OK)
@@ -488,8 +618,7 @@ impl<M: Model> Instance<M> {
 
     pub fn exit_initialization_mode(&mut self) -> CallResult {
         if self.s.model_stale || self.s.model.is_none() {
-            let m = M::new(&self.s.values, self.s.start_time)
-                .map_err(|e| format!("{}: {e}", Call::ExitInitializationMode.name()))?;
+            let m = M::new(&self.s.values).map_err(|e| format!("{}: {e}", Call::ExitInitializationMode.name()))?;
             self.s.model = Some(m);
             self.s.model_stale = false;
         }
@@ -503,7 +632,7 @@ impl<M: Model> Instance<M> {
         if !(h.is_finite() && h > 0.0) {
             return Err(format!("{name}: communicationStepSize = {h} s must be a finite number > 0"));
         }
-        if !t.is_finite() || !time_eq(t, self.s.time) {
+        if !t.is_finite() || !time_eq(t, self.s.time, self.s.last_step) {
             return Err(format!(
                 "{name}: currentCommunicationPoint = {t} s is not the last communication point {} s",
                 self.s.time
@@ -514,14 +643,17 @@ impl<M: Model> Instance<M> {
             return Err(format!("{name}: communicationStepSize = {h} s is too small to advance time {t} s"));
         }
         if let Some(stop) = self.s.stop_time {
-            if end > stop && !time_eq(end, stop) {
+            if end > stop && !time_eq(end, stop, h) {
                 return Err(format!("{name}: a step from {t} s by {h} s ends at {end} s, past the stop time {stop} s"));
             }
         }
         let model = self.s.model.as_mut().expect("a model exists in StepComplete");
         let mut log = CallLog { logger: &self.logger, warned: false };
-        model.do_step(t, h, &self.s.values, &mut log).map_err(|e| format!("{name}: {e}"))?;
+        let at = StepTime { start: self.s.start_time, elapsed: self.s.elapsed.value() };
+        model.do_step(at, h, &self.s.values, &mut log).map_err(|e| format!("{name}: {e}"))?;
         let warned = log.warned;
+        self.s.elapsed.add(h);
+        self.s.last_step = h;
         self.s.time = end;
         self.s.outputs_stale = true;
         Ok(if warned { fmi2Status::fmi2Warning } else { fmi2Status::fmi2OK })

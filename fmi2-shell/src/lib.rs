@@ -23,5 +23,5 @@ pub mod states;
 #[cfg(feature = "testing")]
 pub mod testing;
 
-pub use model::{Log, Model, Values};
+pub use model::{Log, Model, StepTime, Values};
 pub use model_description;

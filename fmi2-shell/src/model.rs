@@ -14,6 +14,9 @@ pub struct Values {
     pub integer: Vec<i32>,
     pub boolean: Vec<bool>,
     pub string: Vec<String>,
+    /// Inputs the master has set since initialization ended, by value
+    /// reference (e.g. a force input left unconnected is worth a warning).
+    pub set_after_init: Vec<bool>,
 }
 
 impl Values {
@@ -21,8 +24,13 @@ impl Values {
     pub fn from_start(info: &ModelInfo) -> Self {
         use model_description::Kind;
         let n = info.variables.iter().map(|v| v.vr as usize + 1).max().unwrap_or(0);
-        let mut v =
-            Values { real: vec![0.0; n], integer: vec![0; n], boolean: vec![false; n], string: vec![String::new(); n] };
+        let mut v = Values {
+            real: vec![0.0; n],
+            integer: vec![0; n],
+            boolean: vec![false; n],
+            string: vec![String::new(); n],
+            set_after_init: vec![false; n],
+        };
         for var in info.variables {
             let i = var.vr as usize;
             match var.kind {
@@ -51,6 +59,31 @@ impl Values {
     pub fn set_r(&mut self, vr: u32, x: f64) {
         self.real[vr as usize] = x;
     }
+    /// True once the master has set input `vr` after initialization.
+    #[inline]
+    pub fn was_set_after_init(&self, vr: u32) -> bool {
+        self.set_after_init.get(vr as usize).copied().unwrap_or(false)
+    }
+}
+
+/// When a step starts. Every model defines its time-dependent behaviour
+/// (sample clocks, windows, drift) on `elapsed`, the time since the start,
+/// so that a run does not depend on the start time: `elapsed` is the exact
+/// sum of the step sizes taken (rounded once), not `t − startTime`, which
+/// loses the low bits of t when t is large.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepTime {
+    /// The `startTime` of fmi2SetupExperiment \[s\].
+    pub start: f64,
+    /// Time since the start at the beginning of the step \[s\].
+    pub elapsed: f64,
+}
+
+impl StepTime {
+    /// The absolute time, for messages.
+    pub fn absolute(&self) -> f64 {
+        self.start + self.elapsed
+    }
 }
 
 /// Where a model sends the messages it has for the user.
@@ -74,24 +107,34 @@ pub trait Model: Sized + Send + Clone + Serialize + DeserializeOwned + 'static {
     /// The variable table and the FMU's metadata.
     fn info() -> &'static ModelInfo;
 
-    /// Build the model from its parameters (and initial inputs). Called when the
-    /// initial outputs are needed in initialization mode and at
-    /// fmi2ExitInitializationMode. Refuses parameters that are out of range or
-    /// inconsistent.
-    fn new(values: &Values, start_time: f64) -> Result<Self, String>;
+    /// Build the model from its parameters (and initial inputs), at time 0
+    /// since the start. Called when the initial outputs are needed in
+    /// initialization mode and at fmi2ExitInitializationMode. Refuses
+    /// parameters that are out of range or inconsistent.
+    fn new(values: &Values) -> Result<Self, String>;
 
     /// Write the outputs (and calculated parameters) into `values`, from the state
     /// and the inputs now in `values`. Called by the shell whenever an output is
     /// read after an input changed, or after a step. Must not change the state.
     fn calculate(&mut self, values: &mut Values);
 
-    /// Advance from communication point `t` to `t + h`, with the inputs in `values`.
-    fn do_step(&mut self, t: f64, h: f64, values: &Values, log: &mut dyn Log) -> Result<(), String>;
+    /// Advance from the communication point `at` by `h`, with the inputs in
+    /// `values`. A step that leaves the state non-finite is an `Err` naming
+    /// what diverged; the shell never reports fmi2OK for it.
+    fn do_step(&mut self, at: StepTime, h: f64, values: &Values, log: &mut dyn Log) -> Result<(), String>;
 
     /// A tunable parameter (value reference `vr`) was set after initialization; its
     /// new value is in `values`. Refuse it with a message, and the shell restores
     /// the old value.
     fn tune(&mut self, _vr: u32, _values: &Values) -> Result<(), String> {
+        Ok(())
+    }
+
+    /// The model was decoded from a serialized FMU state, whose `values` the
+    /// shell has already checked against the table. Refuse a state the
+    /// parameters could not have produced (other parameters, a non-finite
+    /// state), and rebuild what the serialized form leaves out.
+    fn restored(&mut self, _values: &Values) -> Result<(), String> {
         Ok(())
     }
 }

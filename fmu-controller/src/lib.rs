@@ -3,7 +3,10 @@
 //! the controller's sample clock.
 //!
 //! # Timing
-//! Sample k is at t_k = t_start + k·Ts. At a communication point that is a
+//! Sample k is at t_k = startTime + k·Ts, counted by the integer k on the
+//! time since the start (the exact sum of the step sizes, see
+//! [`fmi2_shell::StepTime`]), so the sample clock does not depend on the
+//! start time. At a communication point that is a
 //! sample instant, the outputs are computed from the inputs set there (direct
 //! feedthrough). `fmi2DoStep(t, h)` commits every sample instant in [t, t+h),
 //! so after it the controller has produced its output for every sample instant
@@ -15,9 +18,9 @@ pub mod variables;
 
 use dob_control::signal::{self, SignalParams};
 use dob_control::{Controller, ControllerParams, DobParams, Inputs, Outputs};
-use fmi2_shell::{Log, Model, Values};
+use fmi2_shell::{Log, Model, StepTime, Values};
 use serde::{Deserialize, Serialize};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex, Weak};
 use variables::*;
 
 /// A communication point within this fraction of Ts of a sample instant is that instant.
@@ -30,15 +33,33 @@ const MAX_SAMPLES_PER_STEP: f64 = 1e8;
 pub struct DobController {
     ctrl: Controller,
     ts: f64,
-    start_time: f64,
     /// Index of the next sample to commit.
     k_next: u64,
-    /// The current time (last communication point).
-    time: f64,
+    /// The current time since the start (last communication point).
+    elapsed: f64,
     /// Outputs of the last committed sample, held between sample instants.
     held: Outputs,
-    /// The built-in reference, generated once; shared by saved FMU states.
+    /// The built-in reference, generated once and shared by the in-memory
+    /// FMU states; a serialized state leaves it out (it is a function of the
+    /// parameters, regenerated on restore).
+    #[serde(skip)]
     builtin: Option<Arc<Vec<f64>>>,
+}
+
+/// The built-in references alive in this process, by their parameters, so
+/// that instances and restored states with the same signal share one copy
+/// (a signal is dropped with its last user).
+static SIGNALS: Mutex<Vec<(SignalParams, Weak<Vec<f64>>)>> = Mutex::new(Vec::new());
+
+fn builtin_signal(p: &SignalParams) -> Result<Arc<Vec<f64>>, String> {
+    let mut cache = SIGNALS.lock().unwrap_or_else(|e| e.into_inner());
+    cache.retain(|(_, w)| w.strong_count() > 0);
+    if let Some(sig) = cache.iter().find(|(q, _)| q == p).and_then(|(_, w)| w.upgrade()) {
+        return Ok(sig);
+    }
+    let sig = Arc::new(signal::generate(p)?);
+    cache.push((*p, Arc::downgrade(&sig)));
+    Ok(sig)
 }
 
 /// The controller parameters the variables describe.
@@ -105,13 +126,36 @@ impl DobController {
         }
     }
 
-    /// Sample position of `t`, in sample periods from the start.
-    fn samples_at(&self, t: f64) -> f64 {
-        (t - self.start_time) / self.ts
+    /// Sample position of `elapsed` (time since the start), in sample periods.
+    fn samples_at(&self, elapsed: f64) -> f64 {
+        elapsed / self.ts
     }
 
     fn at_sample_instant(&self) -> bool {
-        (self.samples_at(self.time) - self.k_next as f64).abs() < SAMPLE_TOL
+        (self.samples_at(self.elapsed) - self.k_next as f64).abs() < SAMPLE_TOL
+    }
+
+    /// The first non-finite filter state, as an error: a state that is not a
+    /// number is never stepped on with fmi2OK.
+    fn check_finite(&self, at: f64) -> Result<(), String> {
+        let states = self.ctrl.states();
+        match states.iter().position(|x| !x.is_finite()) {
+            None => Ok(()),
+            Some(i) => Err(format!(
+                "at t = {at} s the controller state {i} of 18 ({}) is {}; the inputs or the parameters drive it out of range",
+                Controller::STATE_NAMES[i],
+                states[i]
+            )),
+        }
+    }
+}
+
+/// The built-in reference the parameters ask for, if any.
+fn reference(v: &Values) -> Result<Option<Arc<Vec<f64>>>, String> {
+    match v.i(REFERENCE_SOURCE) {
+        SOURCE_BUILTIN => builtin_signal(&signal_params(v)).map(Some),
+        SOURCE_EXTERNAL => Ok(None),
+        other => Err(format!("reference_source = {other} is not a known source")),
     }
 }
 
@@ -129,23 +173,11 @@ impl Model for DobController {
         &INFO
     }
 
-    fn new(v: &Values, start_time: f64) -> Result<Self, String> {
+    fn new(v: &Values) -> Result<Self, String> {
         let p = params(v);
         let ctrl = Controller::new(&p)?;
-        let builtin = match v.i(REFERENCE_SOURCE) {
-            SOURCE_BUILTIN => Some(Arc::new(signal::generate(&signal_params(v))?)),
-            SOURCE_EXTERNAL => None,
-            other => return Err(format!("reference_source = {other} is not a known source")),
-        };
-        let mut c = DobController {
-            ctrl,
-            ts: p.ts,
-            start_time,
-            k_next: 0,
-            time: start_time,
-            held: Outputs::default(),
-            builtin,
-        };
+        let mut c =
+            DobController { ctrl, ts: p.ts, k_next: 0, elapsed: 0.0, held: Outputs::default(), builtin: reference(v)? };
         c.held = c.ctrl.output(&c.inputs(v, 0), v.b(DOB_ENABLED));
         Ok(c)
     }
@@ -163,8 +195,8 @@ impl Model for DobController {
         }
     }
 
-    fn do_step(&mut self, t: f64, h: f64, v: &Values, _log: &mut dyn Log) -> Result<(), String> {
-        let end = t + h;
+    fn do_step(&mut self, at: StepTime, h: f64, v: &Values, _log: &mut dyn Log) -> Result<(), String> {
+        let end = at.elapsed + h;
         // Samples k with t_k < end (less a tolerance) are committed in this
         // step: k < ceil(x) is k < x for an integer k, so no ceil is needed.
         let x = self.samples_at(end) - SAMPLE_TOL;
@@ -182,7 +214,32 @@ impl Model for DobController {
             self.held = self.ctrl.step(&u, dob);
             self.k_next += 1;
         }
-        self.time = end;
+        self.elapsed = end;
+        self.check_finite(at.absolute() + h).map_err(|e| {
+            let u = self.inputs(v, self.k_next);
+            format!(
+                "{e} (inputs: acceleration_reference = {:e} m/s2, piston_displacement = {:e} m, \
+                 table_acceleration = {:e} m/s2, cylinder_pressure = {:e} Pa)",
+                u.acceleration_reference, u.piston_displacement, u.table_acceleration, u.cylinder_pressure
+            )
+        })
+    }
+
+    fn restored(&mut self, v: &Values) -> Result<(), String> {
+        params(v).validate()?;
+        if *self.ctrl.params() != params(v) {
+            return Err("its controller was built from other parameters than the ones it holds".into());
+        }
+        if !(self.elapsed.is_finite() && self.elapsed >= 0.0)
+            || self.k_next as f64 > self.samples_at(self.elapsed) + 1.0
+        {
+            return Err(format!(
+                "its sample clock (sample {}, {} s since the start) is inconsistent",
+                self.k_next, self.elapsed
+            ));
+        }
+        self.check_finite(self.elapsed)?;
+        self.builtin = reference(v)?;
         Ok(())
     }
 

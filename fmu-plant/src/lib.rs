@@ -3,7 +3,7 @@
 
 pub mod variables;
 
-use fmi2_shell::{Log, Model, Values};
+use fmi2_shell::{Log, Model, StepTime, Values};
 use serde::{Deserialize, Serialize};
 use table_physics::{Accelerometer, BoucWen, EnergyDamage, Events, Limits, Plant, PlantConfig, PlantParams, Specimen};
 use variables::*;
@@ -21,6 +21,8 @@ pub struct ShakingTable {
     oil_column_frequency: f64,
     /// The valve command was saturated in the last step: warn once per episode.
     saturated: bool,
+    /// Steps taken (the first step of an external specimen checks its input).
+    steps: u64,
 }
 
 /// The physics configuration the parameters describe.
@@ -97,7 +99,8 @@ pub fn config(v: &Values) -> Result<PlantConfig, String> {
 }
 
 /// The physics names a parameter by its own field name; the user knows the FMU
-/// variable. Messages start with "NAME = value ...".
+/// variable. Every whole-word occurrence is renamed, so that a message on
+/// two parameters ("t_start = 8 s must be < t_end = 1 s") names both.
 fn fmu_names(msg: &str) -> String {
     const NAMES: &[(&str, &str)] = &[
         ("t_start", "degrading_t_start"),
@@ -109,11 +112,18 @@ fn fmu_names(msg: &str) -> String {
         ("drift_offset", "accelerometer_drift_offset"),
         ("drift_rate", "accelerometer_drift_rate"),
     ];
-    let head = msg.split(' ').next().unwrap_or("");
-    match NAMES.iter().find(|(physics, _)| *physics == head) {
-        Some((physics, fmu)) => format!("{fmu}{}", &msg[physics.len()..]),
-        None => msg.to_owned(),
+    let is_word = |c: char| c.is_alphanumeric() || c == '_';
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg;
+    while let Some(i) = rest.find(|c: char| is_word(c)) {
+        out.push_str(&rest[..i]);
+        let word_len = rest[i..].find(|c: char| !is_word(c)).unwrap_or(rest.len() - i);
+        let word = &rest[i..i + word_len];
+        out.push_str(NAMES.iter().find(|(physics, _)| *physics == word).map_or(word, |(_, fmu)| fmu));
+        rest = &rest[i + word_len..];
     }
+    out.push_str(rest);
+    out
 }
 
 impl Model for ShakingTable {
@@ -121,9 +131,11 @@ impl Model for ShakingTable {
         &INFO
     }
 
-    fn new(values: &Values, start_time: f64) -> Result<Self, String> {
+    fn new(values: &Values) -> Result<Self, String> {
         let cfg = config(values)?;
-        let plant = Plant::new(&cfg, start_time).map_err(|e| fmu_names(&e))?;
+        // Time 0 is the start: the degrading window and the accelerometer's
+        // drift and noise run on the time since the start.
+        let plant = Plant::new(&cfg, 0.0).map_err(|e| fmu_names(&e))?;
         let specimen_frequency = match cfg.specimen {
             Specimen::Linear { m_b, k_b, .. }
             | Specimen::BoucWen { m_b, k_b, .. }
@@ -133,7 +145,7 @@ impl Model for ShakingTable {
         };
         let oil_column_frequency =
             table_physics::oil_column_mode(&cfg.params, &cfg.specimen).map_or(0.0, |m| m.frequency);
-        Ok(ShakingTable { plant, specimen_frequency, oil_column_frequency, saturated: false })
+        Ok(ShakingTable { plant, specimen_frequency, oil_column_frequency, saturated: false, steps: 0 })
     }
 
     fn calculate(&mut self, v: &mut Values) {
@@ -156,7 +168,19 @@ impl Model for ShakingTable {
         v.set_r(OIL_COLUMN_FREQUENCY, self.oil_column_frequency);
     }
 
-    fn do_step(&mut self, t: f64, h: f64, v: &Values, log: &mut dyn Log) -> Result<(), String> {
+    fn do_step(&mut self, at: StepTime, h: f64, v: &Values, log: &mut dyn Log) -> Result<(), String> {
+        let t = at.absolute();
+        if self.steps == 0
+            && matches!(self.plant.config().specimen, Specimen::External)
+            && !v.was_set_after_init(SPECIMEN_FORCE_EXTERNAL)
+        {
+            log.warning(&format!(
+                "t = {t} s: specimen_model = external, but specimen_force_external has not been set since \
+                 initialization; the table runs with the force {} N held (connect the specimen's base force)",
+                v.r(SPECIMEN_FORCE_EXTERNAL)
+            ));
+        }
+        self.steps += 1;
         let substeps = h / self.plant.max_internal_step();
         if substeps > MAX_SUBSTEPS_PER_STEP {
             return Err(format!(
@@ -165,7 +189,11 @@ impl Model for ShakingTable {
             ));
         }
         let command = v.r(VALVE_COMMAND);
-        let report = self.plant.step(t, h, command, v.r(SPECIMEN_FORCE_EXTERNAL));
+        let report = self.plant.step(at.elapsed, h, command, v.r(SPECIMEN_FORCE_EXTERNAL));
+        if let Some(u) = report.unconverged {
+            let u = table_physics::Unconverged { time: at.start + u.time, ..u };
+            return Err(self.plant.divergence(&u));
+        }
         let saturated = report.events.contains(Events::VALVE_SATURATED);
         if saturated && !self.saturated {
             log.warning(&format!(
@@ -179,12 +207,27 @@ impl Model for ShakingTable {
         if let Some(c) = report.stroke_crossing {
             log.warning(&format!(
                 "t = {} s: piston_displacement = {} m crossed stroke_max = {} m (no end stop is modelled)",
-                c.time,
+                at.start + c.time,
                 c.piston_displacement,
                 v.r(STROKE_MAX)
             ));
         }
-        Ok(())
+        self.plant.check_finite().map_err(|e| {
+            format!(
+                "t = {} s: {e} (inputs: valve_command = {command:e} V, specimen_force_external = {:e} N)",
+                t + h,
+                v.r(SPECIMEN_FORCE_EXTERNAL)
+            )
+        })
+    }
+
+    fn restored(&mut self, v: &Values) -> Result<(), String> {
+        let cfg = config(v)?;
+        cfg.validate().map_err(|e| fmu_names(&e))?;
+        if *self.plant.config() != cfg {
+            return Err("its plant was built from other parameters than the ones it holds".into());
+        }
+        self.plant.check_finite()
     }
 }
 

@@ -22,11 +22,11 @@ fn physics_errors_name_the_fmu_variable() {
     let mut v = Values::from_start(&INFO);
     v.integer[SPECIMEN_MODEL as usize] = SPECIMEN_DEGRADING;
     v.real[DEGRADING_T_END as usize] = 1.0;
-    let e = <fmu_plant::ShakingTable as fmi2_shell::Model>::new(&v, 0.0).err().unwrap();
+    let e = <fmu_plant::ShakingTable as fmi2_shell::Model>::new(&v).err().unwrap();
     assert!(e.starts_with("degrading_t_"), "{e}");
     let mut v = Values::from_start(&INFO);
     v.real[NOISE_STD as usize] = -1.0;
-    let e = <fmu_plant::ShakingTable as fmi2_shell::Model>::new(&v, 0.0).err().unwrap();
+    let e = <fmu_plant::ShakingTable as fmi2_shell::Model>::new(&v).err().unwrap();
     assert!(e.starts_with("accelerometer_noise_std = -1"), "{e}");
 }
 
@@ -51,11 +51,11 @@ fn bouc_wen_and_energy_degrading_map_onto_the_physics() {
         Specimen::EnergyDegrading { m_b: s.m_b, k_b: s.k_b, c_b: s.c_b, damage: ENERGY_DAMAGE_DEFAULT }
     );
     v.real[DAMAGE_MAX as usize] = 1.0;
-    let e = <fmu_plant::ShakingTable as fmi2_shell::Model>::new(&v, 0.0).err().unwrap();
+    let e = <fmu_plant::ShakingTable as fmi2_shell::Model>::new(&v).err().unwrap();
     assert!(e.starts_with("damage_max = 1 must be in [0, 1)"), "{e}");
     let mut v = Values::from_start(&INFO);
     v.integer[SPECIMEN_MODEL as usize] = SPECIMEN_BOUC_WEN;
     v.real[BOUC_WEN_GAMMA as usize] = 0.9;
-    let e = <fmu_plant::ShakingTable as fmi2_shell::Model>::new(&v, 0.0).err().unwrap();
+    let e = <fmu_plant::ShakingTable as fmi2_shell::Model>::new(&v).err().unwrap();
     assert!(e.starts_with("bouc_wen_beta = 0.5 and bouc_wen_gamma = 0.9"), "{e}");
 }

@@ -10,7 +10,7 @@
 
 pub mod variables;
 
-use fmi2_shell::{Log, Model, Values};
+use fmi2_shell::{Log, Model, StepTime, Values};
 use serde::{Deserialize, Serialize};
 use table_physics::{BaseMotion, BoucWen, Building, ShearBuilding, Storey};
 use variables::*;
@@ -68,9 +68,10 @@ impl Model for Specimen {
         &INFO
     }
 
-    fn new(values: &Values, start_time: f64) -> Result<Self, String> {
+    fn new(values: &Values) -> Result<Self, String> {
         let cfg = config(values)?;
-        let building = ShearBuilding::new(&cfg, start_time, base(values))?;
+        // The building has no time-dependent behaviour; its clock only dates messages.
+        let building = ShearBuilding::new(&cfg, 0.0, base(values))?;
         let mut modes = [0.0; MAX_STOREYS];
         for (m, f) in modes.iter_mut().zip(cfg.mode_frequencies()) {
             *m = f;
@@ -92,7 +93,7 @@ impl Model for Specimen {
         }
     }
 
-    fn do_step(&mut self, t: f64, h: f64, v: &Values, _log: &mut dyn Log) -> Result<(), String> {
+    fn do_step(&mut self, at: StepTime, h: f64, v: &Values, _log: &mut dyn Log) -> Result<(), String> {
         let substeps = h / table_physics::BUILDING_MAX_INTERNAL_STEP;
         if substeps > MAX_SUBSTEPS_PER_STEP {
             return Err(format!(
@@ -100,7 +101,16 @@ impl Model for Specimen {
                 table_physics::BUILDING_MAX_INTERNAL_STEP
             ));
         }
-        self.building.step(t, h, base(v))
+        self.building.step(at.absolute(), h, base(v))
+    }
+
+    fn restored(&mut self, v: &Values) -> Result<(), String> {
+        let cfg = config(v)?;
+        cfg.validate()?;
+        if *self.building.config() != cfg {
+            return Err("its building was built from other parameters than the ones it holds".into());
+        }
+        self.building.check_state()
     }
 }
 

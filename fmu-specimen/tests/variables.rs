@@ -52,13 +52,13 @@ fn errors_name_the_storey_variable() {
     let mut v = Values::from_start(&INFO);
     v.integer[STOREYS as usize] = 3;
     v.real[(STIFFNESS + 2) as usize] = -1.0;
-    let e = <fmu_specimen::Specimen as Model>::new(&v, 0.0).err().unwrap();
+    let e = <fmu_specimen::Specimen as Model>::new(&v).err().unwrap();
     assert!(e.starts_with("k_3 = -1 N/m must be > 0"), "{e}");
     // Storeys above N are not checked: they are not simulated.
     v.integer[STOREYS as usize] = 2;
-    assert!(<fmu_specimen::Specimen as Model>::new(&v, 0.0).is_ok());
+    assert!(<fmu_specimen::Specimen as Model>::new(&v).is_ok());
     v.integer[STOREY_MODEL as usize] = STOREY_BOUC_WEN;
     v.real[(YIELD_DRIFT + 1) as usize] = 0.0;
-    let e = <fmu_specimen::Specimen as Model>::new(&v, 0.0).err().unwrap();
+    let e = <fmu_specimen::Specimen as Model>::new(&v).err().unwrap();
     assert!(e.starts_with("yield_drift_2 = 0 m must be > 0"), "{e}");
 }

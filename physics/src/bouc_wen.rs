@@ -107,6 +107,18 @@ impl BoucWen {
         Ok(())
     }
 
+    /// The message for an iteration that failed at time `t` on pieces of
+    /// `piece` seconds: the law and its parameters, named as the FMU variables.
+    pub(crate) fn divergence(&self, t: f64, piece: f64, what: &str) -> String {
+        format!(
+            "the Bouc-Wen law of {what} (alpha = {}, yield displacement = {} m, beta = {}, gamma = {}, n = {}) \
+             did not converge at t = {t} s within the work allowed for one step (last piece tried {piece:e} s): its \
+             hysteretic state z changes too fast for the step (rate about |du/dt|/u_y); use a larger yield \
+             displacement, smaller beta and gamma, or a smaller communication step",
+            self.alpha, self.yield_displacement, self.beta, self.gamma, self.n
+        )
+    }
+
     /// Largest |z| a loop can reach: (β + γ)^(−1/n).
     pub fn z_max(&self) -> f64 {
         (self.beta + self.gamma).powf(-1.0 / self.n)
@@ -205,15 +217,22 @@ impl BoucWenSpring {
     }
 
     /// Advances by `h` \[s\]; `motion(t)` returns \[δ, δ̇, δ̈\] at absolute time t.
-    pub fn advance(&mut self, h: f64, motion: &dyn Fn(f64) -> [f64; 3]) {
+    /// `Err` where the law is too stiff for the iteration even on pieces
+    /// 2⁻²⁰ of the step (the state is then the last one reached).
+    pub fn advance(&mut self, h: f64, motion: &dyn Fn(f64) -> [f64; 3]) -> Result<(), String> {
         let laws = [Law::BoucWen { kappa: (1.0 - self.law.alpha) * self.k, law: self.law }];
         let mut sys = hysteretic::Prescribed { motion, pieces: 0 };
         let mut t = self.time;
         let mut el = [self.el];
-        hysteretic::advance(&mut sys, &laws, &mut t, &mut el, h);
+        let done = hysteretic::advance(&mut sys, &laws, &mut t, &mut el, h);
         self.el = el[0];
-        self.time += h;
         self.steps += sys.pieces;
+        if let Err(u) = done {
+            self.time = t;
+            return Err(self.law.divergence(self.time, u.piece, "the spring"));
+        }
+        self.time += h;
+        Ok(())
     }
 
     /// z at deformation `d`.

@@ -249,23 +249,59 @@ impl ShearBuilding {
             ));
         }
         if h > 0.0 {
-            self.integrate(h, base);
+            if let Err(u) = self.integrate(h, base) {
+                return Err(self.divergence(t + u.at, u.piece));
+            }
         }
         self.time = t + h;
+        self.check_finite(t + h)
+    }
+
+    /// The message for a storey law that did not converge.
+    fn divergence(&self, t: f64, piece: f64) -> String {
+        let yields: Vec<String> = (self.cfg.storeys.iter().enumerate())
+            .filter_map(|(i, s)| s.hysteresis.map(|l| format!("yield_drift_{} = {} m", i + 1, l.yield_displacement)))
+            .collect();
+        match self.cfg.storeys.iter().find_map(|s| s.hysteresis) {
+            Some(law) => format!(
+                "{} ({})",
+                law.divergence(t, piece, "the storeys (bouc_wen_*, yield_drift_*)"),
+                yields.join(", ")
+            ),
+            None => format!("the building did not converge at t = {t} s"),
+        }
+    }
+
+    /// `Err` naming the first floor whose state is not a finite number.
+    pub fn check_state(&self) -> Result<(), String> {
+        self.check_finite(self.time)
+    }
+
+    fn check_finite(&self, t: f64) -> Result<(), String> {
+        let n = self.cfg.storeys.len();
+        for i in 0..n {
+            for (what, x) in [("displacement", self.x[i]), ("velocity", self.xd[i]), ("hysteretic state", self.el[i].e)]
+            {
+                if !x.is_finite() {
+                    return Err(format!("at t = {t} s the {what} of floor {} is {x}: the model diverged", i + 1));
+                }
+            }
+        }
         Ok(())
     }
 
     /// Relative state over the step, then re-anchored absolute state.
-    fn integrate(&mut self, h: f64, base: BaseMotion) {
+    fn integrate(&mut self, h: f64, base: BaseMotion) -> Result<(), hysteretic::Unconverged> {
         let n = self.cfg.storeys.len();
         let model = self.model.get_or_insert_with(|| BuildingModel::new(&self.cfg).expect("validated in new"));
         let mut u = model.relative(&self.x, &self.xd, base.displacement, base.velocity);
         let subs = ((h / self.max_step) - 1e-9).ceil().max(1.0);
         let hs = h / subs;
-        for _ in 0..subs as u64 {
+        for k in 0..subs as u64 {
             let mut sys = BuildingSystem::new(model, &mut self.cache, hs, base.acceleration);
             if model.hysteretic() {
-                hysteretic::advance(&mut sys, &model.laws, &mut u, &mut self.el, hs);
+                hysteretic::advance(&mut sys, &model.laws, &mut u, &mut self.el, hs)
+                    .map_err(|e| hysteretic::Unconverged { at: k as f64 * hs + e.at, piece: e.piece })?;
             } else {
                 u = sys.linear_step(&u);
             }
@@ -278,6 +314,7 @@ impl ShearBuilding {
             self.x[i] = u[i] + y;
             self.xd[i] = u[MAX_STOREYS + i] + v;
         }
+        Ok(())
     }
 
     /// Outputs at the current time, for the table motion `base` now.

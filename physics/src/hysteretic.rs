@@ -38,8 +38,12 @@ use std::array::from_fn;
 const TOL: f64 = 1e-14;
 /// Fixed-point iterations before a piece is halved.
 const MAX_ITER: usize = 50;
-/// Halvings of one piece before it is taken as it is.
+/// Halvings of one piece before the advance fails.
 const MAX_HALVINGS: usize = 20;
+/// Pieces tried in one advance before it fails: a law that needs more is
+/// stiffer than the step by orders of magnitude (a usual step tries 1 to
+/// 10), and grinding on would hang the master instead of telling it.
+const MAX_TRIALS: usize = 2000;
 /// A sign change within this fraction of a step from its start flips the
 /// branch without integrating the sliver.
 const FLIP_NOW: f64 = 1e-9;
@@ -334,7 +338,9 @@ fn solve<const NH: usize, P: Piece<NH>>(
         // iteration, θ/(1 − θ) × change with θ = change/last (Hairer &
         // Wanner, Solving ODEs II, §IV.8), is within TOL.
         if change <= 1.0 || (last.is_finite() && change < 0.5 * last && change * change <= last - change) {
-            return Solved { e, f, fd, ev, converged: true };
+            // Infinite iterates make no change relative to an infinite scale.
+            let finite = e.iter().chain(&f).chain(&fd).all(|x| x.is_finite());
+            return Solved { e, f, fd, ev, converged: finite };
         }
         last = change;
     }
@@ -342,10 +348,13 @@ fn solve<const NH: usize, P: Piece<NH>>(
 }
 
 /// |`delta`| × `inv`, `inv` = 1/(TOL × scale) (0 for no change, ∞ for a
-/// change of a quantity whose scale is 0).
+/// change of a quantity whose scale is 0, and for a change that is not a
+/// number: `f64::max` would drop a NaN, and a NaN iterate would pass).
 fn relative(delta: f64, inv: f64) -> f64 {
     if delta == 0.0 {
         0.0
+    } else if delta.is_nan() {
+        f64::INFINITY
     } else {
         delta.abs() * inv
     }
@@ -409,23 +418,39 @@ fn first_crossing<const NH: usize>(
     best
 }
 
+/// A piece whose iteration did not converge (or went non-finite) even when
+/// halved [`MAX_HALVINGS`] times: the law is too stiff for the step here.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Unconverged {
+    /// Offset of the piece's start in the advance \[s\].
+    pub at: f64,
+    /// Length of the last piece tried \[s\].
+    pub piece: f64,
+}
+
 /// Advances the system and its elements by `len`, cutting at sign changes.
-/// Returns the number of branch changes.
+/// Returns the number of branch changes, or where the iteration failed (the
+/// state is then the one at that point, finite).
 pub(crate) fn advance<const NH: usize, S: System<NH>>(
     sys: &mut S,
     laws: &[Law; NH],
     x: &mut S::State,
     el: &mut [ElementState; NH],
     len: f64,
-) -> usize {
+) -> Result<usize, Unconverged> {
     let max_events = 4 * NH + 4;
     let mut events = 0;
     let mut remaining = len;
+    // After a piece had to be halved, the next starts at twice that length
+    // rather than at the whole remainder (a stiff stretch halves once, not
+    // every piece). Never set where no piece is halved.
+    let mut cap = f64::INFINITY;
+    let mut trials = 0;
     'outer: while remaining > 0.0 {
         let anchors: [Anchor; NH] = from_fn(|j| laws[j].anchor(&el[j]));
         let ev0 = start(sys, laws, &anchors, x, el);
         let (f0, fd0): ([f64; NH], [f64; NH]) = (from_fn(|j| ev0[j].f), from_fn(|j| ev0[j].fd));
-        let mut target = remaining;
+        let mut target = if cap < remaining { cap } else { remaining };
         let mut pending: Option<(usize, usize)> = None;
         let (mut refinements, mut halvings) = (0, 0);
         loop {
@@ -435,11 +460,21 @@ pub(crate) fn advance<const NH: usize, S: System<NH>>(
             // `finish`, e below), once.
             let span = target - piece.residual();
             let sol = solve(laws, &anchors, &piece, span, el, &ev0);
-            if !sol.converged && halvings < MAX_HALVINGS {
+            trials += 1;
+            if trials > MAX_TRIALS {
+                return Err(Unconverged { at: len - remaining, piece: target });
+            }
+            if !sol.converged {
+                if halvings == MAX_HALVINGS {
+                    return Err(Unconverged { at: len - remaining, piece: target });
+                }
                 halvings += 1;
                 target *= 0.5;
                 pending = None;
                 continue;
+            }
+            if halvings > 0 {
+                cap = 2.0 * target;
             }
             let crossing = if events < max_events { first_crossing(laws, el, &ev0, &sol.ev, span) } else { None };
             match crossing {
@@ -481,7 +516,7 @@ pub(crate) fn advance<const NH: usize, S: System<NH>>(
             }
         }
     }
-    events
+    Ok(events)
 }
 
 /// A single element under a prescribed deformation (see

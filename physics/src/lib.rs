@@ -93,7 +93,7 @@ pub use model::{
 };
 pub use params::{Limits, PlantParams, TABLE1};
 pub use plant::{Plant, PlantConfig, DEFAULT_MAX_INTERNAL_STEP};
-pub use report::{Events, Outputs, StepReport, StrokeCrossing};
+pub use report::{Events, Outputs, StepReport, StrokeCrossing, Unconverged};
 pub use sensor::{standard_normal, Accelerometer};
 pub use specimen::{
     specimen_frequency, specimen_stiffness, LinearSpecimen, Specimen, DEGRADING_SCENARIO, SPECIMEN_13_2HZ,

@@ -5,7 +5,7 @@ use crate::discretise::Discretisation;
 use crate::hysteretic::ElementState;
 use crate::model::{mat_vec, LinearModel, Vec9, E_B, E_J, N, P_M, Q_V, V_B, V_J, V_T, Y_T};
 use crate::params::{finite, positive, Limits, PlantParams};
-use crate::report::{Events, Outputs, StepReport, StrokeCrossing};
+use crate::report::{Events, Outputs, StepReport, StrokeCrossing, Unconverged};
 use crate::sensor::Accelerometer;
 use crate::specimen::Specimen;
 use serde::{Deserialize, Serialize};
@@ -81,7 +81,7 @@ impl Plant {
         cfg.validate()?;
         finite("start_time", t0, "s")?;
         let model = LinearModel::new(&cfg.params, &cfg.specimen);
-        check_integrable(&model, DEFAULT_MAX_INTERNAL_STEP)?;
+        check_integrable(cfg, &model, DEFAULT_MAX_INTERNAL_STEP)?;
         Ok(Plant {
             cfg: *cfg,
             x: Vec9::zeros(),
@@ -188,6 +188,49 @@ impl Plant {
         rep
     }
 
+    /// Why the specimen's law failed ([`StepReport::unconverged`]): the law,
+    /// its parameters (named as the FMU variables) and where.
+    pub fn divergence(&self, u: &Unconverged) -> String {
+        match self.cfg.specimen {
+            Specimen::BoucWen { m_b, k_b, c_b, law } => format!(
+                "{} (specimen M_b = {m_b} kg, K_b = {k_b} N/m, C_b = {c_b} N.s/m)",
+                law.divergence(u.time, u.piece, "the specimen (bouc_wen_*)")
+            ),
+            Specimen::EnergyDegrading { m_b, k_b, c_b, damage } => format!(
+                "the energy-degrading specimen (M_b = {m_b} kg, K_b = {k_b} N/m, C_b = {c_b} N.s/m, \
+                 damage_energy_ref = {} J, damage_max = {}) did not converge at t = {} s within the work allowed for \
+                 one step (last piece tried {:e} s): \
+                 its dissipated energy grows too fast for the step; use a larger damage_energy_ref or a smaller \
+                 communication step",
+                damage.energy_ref, damage.damage_max, u.time, u.piece
+            ),
+            _ => format!("the specimen did not converge at t = {} s", u.time),
+        }
+    }
+
+    /// `Err` naming the first state that is not a finite number (the
+    /// parameters or the inputs drove the model out of range).
+    pub fn check_finite(&self) -> Result<(), String> {
+        const NAMES: [&str; crate::model::N] = [
+            "valve flow state q_v",
+            "valve flow rate dq_v/dt",
+            "cylinder pressure P_m",
+            "table displacement Y_t",
+            "table velocity dY_t/dt",
+            "coupling deflection Y_p - Y_t",
+            "coupling rate",
+            "specimen deflection Y_t - Y_z",
+            "specimen deflection rate",
+        ];
+        if let Some(i) = (0..crate::model::N).find(|&i| !self.x[i].is_finite()) {
+            return Err(format!("the plant's {} is {}: the model diverged", NAMES[i], self.x[i]));
+        }
+        if !self.element.e.is_finite() {
+            return Err(format!("the specimen's internal state is {}: the model diverged", self.element.e));
+        }
+        Ok(())
+    }
+
     /// Outputs at the current time. `external_force` is the value of the
     /// `specimen_force_external` input now; with [`Specimen::External`] it is
     /// D, and the table acceleration depends on it directly (feedthrough).
@@ -286,6 +329,9 @@ impl Plant {
         let mut a = t;
         for &b in &cuts[..=n_cuts] {
             self.integrate_segment(a, b - a, v, f, rep);
+            if rep.unconverged.is_some() {
+                return;
+            }
             a = b;
         }
     }
@@ -304,7 +350,19 @@ impl Plant {
             let ta = a + i as f64 * hs;
             match (&law, &self.cfg.specimen) {
                 (Some(law), _) => {
-                    crate::plant_elements::substep(model, &mut self.cache, law, &mut self.x, &mut self.element, hs, v);
+                    let done = crate::plant_elements::substep(
+                        model,
+                        &mut self.cache,
+                        law,
+                        &mut self.x,
+                        &mut self.element,
+                        hs,
+                        v,
+                    );
+                    if let Err(u) = done {
+                        rep.unconverged = Some(Unconverged { time: ta + u.at, piece: u.piece });
+                        return;
+                    }
                 }
                 (None, s @ Specimen::Degrading { .. }) => {
                     let (c, dh) = self.cache.canonical(model, hs);
@@ -379,14 +437,124 @@ fn hermite(d: &Discretisation, x0: &Vec9, x1: &mut Vec9, k: [f64; 4]) -> f64 {
 const MAX_SCALED_NORM: f64 = 1e15;
 
 /// Refuses parameter combinations so stiff (or so large) that the matrix
-/// exponential of one internal step would overflow or take unbounded time.
-fn check_integrable(m: &LinearModel, h: f64) -> Result<(), String> {
-    let norm = m.a.iter().chain(m.b_v.iter()).chain(m.b_f.iter()).fold(0.0f64, |a, x| a.max(x.abs()));
-    if !norm.is_finite() || norm * h * (crate::model::N as f64) > MAX_SCALED_NORM {
-        return Err(format!(
-            "the parameters give the plant a rate of {norm:e} 1/s (largest entry of its system matrix), \
-             too stiff to integrate at the {h} s internal step; check K_a, M_a, M_t, K_j, omega_sv and the specimen"
-        ));
+/// exponential of one internal step would overflow or take unbounded time,
+/// naming the parameters that set the offending entry.
+fn check_integrable(cfg: &PlantConfig, m: &LinearModel, h: f64) -> Result<(), String> {
+    let too_stiff = |m: &LinearModel| {
+        let norm = largest_entry(m).0;
+        !(norm.is_finite() && norm * h * (crate::model::N as f64) <= MAX_SCALED_NORM)
+    };
+    if !too_stiff(m) {
+        return Ok(());
     }
-    Ok(())
+    let (norm, entry) = largest_entry(m);
+    // The parameters that set the rate: those whose typical value alone
+    // (Table 1, the paper's 6.6 Hz specimen) makes the plant integrable;
+    // failing that, those the offending entry depends on.
+    let mut culprits: Vec<String> = parameters(cfg)
+        .iter()
+        .filter(|p| !too_stiff(&LinearModel::new(&p.typical.params, &p.typical.specimen)))
+        .map(|p| p.show())
+        .collect();
+    if culprits.is_empty() {
+        culprits = parameters(cfg)
+            .iter()
+            .filter(|p| {
+                let x = entry(&LinearModel::new(&p.doubled.params, &p.doubled.specimen));
+                x != entry(m) && !((x - entry(m)).abs() <= 1e-12 * entry(m).abs())
+            })
+            .map(|p| p.show())
+            .collect();
+    }
+    Err(format!(
+        "{} give the plant a rate of {norm:e} 1/s (the largest entry of its system matrix), too stiff to \
+         integrate at the {h} s internal step",
+        if culprits.is_empty() { "the parameters".to_owned() } else { culprits.join(" and ") }
+    ))
+}
+
+/// The largest |entry| of the system matrix and input vectors, and a
+/// function that reads the same entry of another model.
+fn largest_entry(m: &LinearModel) -> (f64, impl Fn(&LinearModel) -> f64) {
+    use crate::model::N;
+    let (mut best, mut at) = (0.0f64, (0usize, 0usize));
+    for i in 0..N {
+        for (j, x) in (0..N).map(|j| m.a[(i, j)]).chain([m.b_v[i], m.b_f[i]]).enumerate() {
+            if !(x.abs() <= best) {
+                (best, at) = (x.abs(), (i, j));
+            }
+        }
+    }
+    let read = move |m: &LinearModel| match at.1 {
+        j if j < N => m.a[(at.0, j)],
+        j if j == N => m.b_v[at.0],
+        _ => m.b_f[at.0],
+    };
+    (best, read)
+}
+
+/// A parameter the linear model depends on, with two variations of the
+/// configuration: it doubled, and it at its typical value.
+struct Parameter {
+    name: &'static str,
+    value: f64,
+    unit: &'static str,
+    typical_value: f64,
+    doubled: PlantConfig,
+    typical: PlantConfig,
+}
+
+impl Parameter {
+    fn show(&self) -> String {
+        format!("{} = {:e} {} (typical {:e})", self.name, self.value, self.unit, self.typical_value)
+    }
+}
+
+/// Each parameter the linear model depends on, named as the FMU variable.
+fn parameters(cfg: &PlantConfig) -> Vec<Parameter> {
+    type Field = fn(&mut PlantParams) -> &mut f64;
+    const TABLE: [(&str, &str, Field); 11] = [
+        ("K_sv", "m3/(s.V)", |p| &mut p.k_sv),
+        ("omega_sv", "rad/s", |p| &mut p.omega_sv),
+        ("zeta_sv", "", |p| &mut p.zeta_sv),
+        ("C_al", "m3/(Pa.s)", |p| &mut p.c_al),
+        ("A_a", "m2", |p| &mut p.a_a),
+        ("K_a", "m3/Pa", |p| &mut p.k_a),
+        ("M_t", "kg", |p| &mut p.m_t),
+        ("M_a", "kg", |p| &mut p.m_a),
+        ("C_af", "N.s/m", |p| &mut p.c_af),
+        ("C_j", "N.s/m", |p| &mut p.c_j),
+        ("K_j", "N/m", |p| &mut p.k_j),
+    ];
+    let mut out = Vec::new();
+    let mut vary = |name, unit, typical_value: f64, slot: &dyn Fn(&mut PlantConfig) -> Option<&mut f64>| {
+        let (mut doubled, mut typical) = (*cfg, *cfg);
+        let Some(x) = slot(&mut doubled) else { return };
+        let value = *x;
+        *x = 2.0 * value;
+        if let Some(y) = slot(&mut typical) {
+            *y = typical_value;
+        }
+        out.push(Parameter { name, value, unit, typical_value, doubled, typical });
+    };
+    for (name, unit, field) in TABLE {
+        let typical = *field(&mut crate::TABLE1.clone());
+        vary(name, unit, typical, &|c| Some(field(&mut c.params)));
+    }
+    let six = crate::SPECIMEN_6_6HZ;
+    for (name, unit, typical) in [("M_b", "kg", six.m_b), ("K_b", "N/m", six.k_b), ("C_b", "N.s/m", six.c_b)] {
+        vary(name, unit, typical, &|c| match &mut c.specimen {
+            Specimen::Linear { m_b, k_b, c_b }
+            | Specimen::BoucWen { m_b, k_b, c_b, .. }
+            | Specimen::EnergyDegrading { m_b, k_b, c_b, .. } => Some(match name {
+                "M_b" => m_b,
+                "K_b" => k_b,
+                _ => c_b,
+            }),
+            Specimen::Degrading { m_b, .. } if name == "M_b" => Some(m_b),
+            Specimen::Degrading { c_b, .. } if name == "C_b" => Some(c_b),
+            _ => None,
+        });
+    }
+    out
 }

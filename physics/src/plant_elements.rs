@@ -127,7 +127,8 @@ impl System<1> for PlantSystem<'_> {
 }
 
 /// Advances state `x` and the specimen's element `el` by `h` with the valve
-/// command `v` held. Returns the number of branch changes (Bouc–Wen kinks).
+/// command `v` held. Returns the number of branch changes (Bouc–Wen kinks),
+/// or where the element's iteration failed.
 pub(crate) fn substep(
     model: &LinearModel,
     cache: &mut Cache,
@@ -136,7 +137,7 @@ pub(crate) fn substep(
     el: &mut ElementState,
     h: f64,
     v: f64,
-) -> usize {
+) -> Result<usize, hysteretic::Unconverged> {
     let (canonical, exact, residual, balanced) = cache.parts(model, h);
     let mut sys = PlantSystem { model, step: h, canonical, exact, residual, balanced, valve_command: v };
     let mut els = [*el];

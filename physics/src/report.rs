@@ -89,6 +89,18 @@ pub struct StepReport {
     pub valve_command_applied: f64,
     /// The first stroke crossing in the step, if any.
     pub stroke_crossing: Option<StrokeCrossing>,
+    /// The specimen's law did not converge: the step stopped there, and
+    /// [`crate::Plant::divergence`] says why. The state is the last one reached.
+    pub unconverged: Option<Unconverged>,
+}
+
+/// Where a specimen's iteration failed in a step.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Unconverged {
+    /// Time of the failed piece's start \[s\].
+    pub time: f64,
+    /// Length of the shortest piece tried \[s\].
+    pub piece: f64,
 }
 
 /// Plant outputs at the current time. Accelerations in m/s².

@@ -26,7 +26,7 @@ pub struct Accelerometer {
     pub seed: u64,
     /// `drift_offset` \[m/s²\]: constant offset a_0.
     pub drift_offset: f64,
-    /// `drift_rate` \[m/s³\]: drift rate ȧ_0, multiplied by absolute time t.
+    /// `drift_rate` \[m/s³\]: drift rate ȧ_0, multiplied by the time t since the start.
     pub drift_rate: f64,
 }
 

@@ -36,9 +36,9 @@ pub enum Specimen {
         f_start: f64,
         /// `f_end` \[Hz\]: natural frequency from `t_end` on.
         f_end: f64,
-        /// `t_start` \[s\]: absolute time at which the drift begins.
+        /// `t_start` \[s\]: time since the start at which the drift begins.
         t_start: f64,
-        /// `t_end` \[s\]: absolute time at which the drift ends (> `t_start`).
+        /// `t_end` \[s\]: time since the start at which the drift ends (> `t_start`).
         t_end: f64,
     },
     /// Hysteretic specimen: the mass M_b on a Bouc–Wen spring ([`BoucWen`]):
@@ -221,7 +221,7 @@ impl Specimen {
         }
     }
 
-    /// Stiffness K_b(t) at absolute time `t` (0 without a simulated specimen).
+    /// Stiffness K_b(t) at time `t` since the start (0 without a simulated specimen).
     /// For Bouc–Wen and energy-degrading specimens, whose stiffness depends on
     /// their state, this is the initial K_b (see [`crate::Outputs`] for the
     /// current one).

@@ -25,7 +25,7 @@ fn ours(law: BoucWen, per_cycle: usize, cycles: usize) -> Vec<(f64, f64)> {
     let mut s = BoucWenSpring::new(law, K, C, 0.0).unwrap();
     let mut out = vec![(0.0, 0.0)];
     for i in 1..=per_cycle * cycles {
-        s.advance(h, &sine);
+        s.advance(h, &sine).unwrap();
         let t = i as f64 * h;
         out.push((t, s.z(sine(t)[0])));
     }
@@ -170,7 +170,7 @@ fn a_virgin_spring_starts_elastic() {
     // u_y ż = δ̇ (1 − (β + γ) z^n) for δ̇, z > 0, so z = δ/u_y − O((δ/u_y)^2).
     let mut s = BoucWenSpring::new(N1, K, 0.0, 0.0).unwrap();
     let ramp = |t: f64| [1e-6 * t, 1e-6, 0.0];
-    s.advance(1.0, &ramp);
+    s.advance(1.0, &ramp).unwrap();
     let d = 1e-6;
     // Closed form on the first loading (n = 1): z = 1 − e^(−δ/u_y).
     let exact = 1.0 - (-d / U_Y).exp();

@@ -7,7 +7,7 @@ use fmi2_shell::ffi::*;
 use fmi2_shell::model_description::{
     Causality::*, DefaultExperiment, EnumItem, EnumType, Initial, Kind, ModelInfo, Variability::*, Variable,
 };
-use fmi2_shell::{api, Log, Model, Values};
+use fmi2_shell::{api, Log, Model, StepTime, Values};
 use serde::{Deserialize, Serialize};
 use std::ffi::{c_char, CStr, CString};
 use std::sync::Mutex;
@@ -154,7 +154,7 @@ impl Model for Lag {
     fn info() -> &'static ModelInfo {
         &INFO
     }
-    fn new(v: &Values, _t0: f64) -> Result<Self, String> {
+    fn new(v: &Values) -> Result<Self, String> {
         if v.r(TAU) == 0.0 {
             return Err(format!("tau = {} s must be > 0", v.r(TAU)));
         }
@@ -164,7 +164,8 @@ impl Model for Lag {
         v.set_r(Y, self.x + v.r(D) * v.r(U));
         v.set_r(TAU2, 2.0 * self.tau);
     }
-    fn do_step(&mut self, t: f64, h: f64, v: &Values, log: &mut dyn Log) -> Result<(), String> {
+    fn do_step(&mut self, at: StepTime, h: f64, v: &Values, log: &mut dyn Log) -> Result<(), String> {
+        let t = at.absolute();
         if v.r(PANIC_AT) >= 0.0 && t >= v.r(PANIC_AT) {
             panic!("deliberate panic at t = {t}");
         }

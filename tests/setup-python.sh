@@ -12,7 +12,13 @@ fi
 # From the root: requirements.txt names the package as ./python (pip reads
 # relative paths from the working directory).
 cd "$root"
-"$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/tests/requirements.txt"
+# openseespy is optional: where it cannot be installed, the rest is, and the
+# OpenSees tests skip saying why.
+if ! "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$root/tests/requirements.txt"; then
+    echo "warning: retrying without openseespy; tests/python/test_opensees.py will skip" >&2
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check \
+        -r <(grep -v '^openseespy' "$root/tests/requirements.txt")
+fi
 # Other FMI masters (libcosim, Ecos): optional. If the set cannot be installed
 # as a whole, each is tried alone; whatever is missing makes its tests skip.
 masters="$root/tests/requirements-masters.txt"

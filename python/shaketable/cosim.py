@@ -22,6 +22,11 @@ sweep (shaketable.sweep) both import it from here.
     again (they depend directly on that force) -> specimen acceleration ->
     the controller as above -> doStep plant, controller, specimen.
   * Jacobi: every FMU's outputs as they stand, then every input, then step all.
+  Those loops are in specimen_loop.py.
+- Or a Python specimen in the specimen's place (shaketable.specimens, e.g. an
+  OpenSees model): the same connections, in the same order, through its
+  methods set_motion / base_force / set_acceleration / step.
+- The plant -> controller connections are the table SENSORS below.
 - The step loop calls the FMUs' C functions through ctypes prototypes taking
   plain integer addresses, writing outputs straight into rows of preallocated
   numpy arrays (no per-step Python object churn). The plain fmpy methods cost
@@ -30,6 +35,7 @@ sweep (shaketable.sweep) both import it from here.
 
 import atexit
 import ctypes
+import os
 import shutil
 import time as _time
 from ctypes import CFUNCTYPE, c_double, c_int, c_size_t, c_uint, c_void_p
@@ -204,17 +210,21 @@ class Slave:
         return arr
 
 
-# Columns recorded in closed loop. The first three plant columns are, in this
-# order, the controller's sensor inputs, so one buffer row feeds both calls.
-PLANT_OUT = [
-    "piston_displacement",
-    "table_acceleration_sensor",
-    "cylinder_pressure",
-    "table_acceleration",
-    "specimen_force",
-    "table_displacement",
+# The plant -> controller connections: (plant output, controller input, whether
+# the output depends directly on the plant's specimen_force_external). One more
+# sensor is one more line here; those that depend on the force must be adjacent
+# (with a specimen, the Gauss-Seidel loop reads them again, in one call, after
+# setting the force).
+SENSORS = [
+    ("piston_displacement", "piston_displacement", False),
+    ("table_acceleration_sensor", "table_acceleration", True),
+    ("cylinder_pressure", "cylinder_pressure", False),
 ]
-CTRL_SENSORS = ["piston_displacement", "table_acceleration", "cylinder_pressure"]
+# Columns recorded in closed loop. The first plant columns are, in this order,
+# the controller's sensor inputs, so one buffer row feeds both calls.
+PLANT_OUT = [p for p, _, _ in SENSORS] + ["table_acceleration", "specimen_force", "table_displacement"]
+CTRL_SENSORS = [c for _, c, _ in SENSORS]
+FORCE_FED_SENSORS = [p for p, _, fed in SENSORS if fed]
 # valve_command first: its cell feeds the plant's input.
 CTRL_OUT = [
     "valve_command",
@@ -242,13 +252,19 @@ SPECIMEN_OUT = ["base_force"]
 
 
 def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, master="gauss-seidel", h=H,
-                    points=None, step_sizes=None, specimen_path=None, specimen_start=None):
+                    points=None, step_sizes=None, specimen_path=None, specimen_start=None, specimen=None):
     """Plant + controller (+ specimen) for n_steps communication steps of h.
 
     `specimen_path`, if given, is a third FMU (Specimen.fmu) started with
     `specimen_start`; `plant_start` should then set specimen_model = external.
     The result then also has 'table_velocity' (plant) and 'base_force'
     (specimen).
+
+    `specimen` may be given instead: a Specimen.fmu path (as `specimen_path`)
+    or a Python specimen object with Specimen.fmu's interface
+    (shaketable.specimens, e.g. an OpenSees model), called in the same order
+    as the FMU. The result then has 'base_force' and the specimen's other
+    `output_names`. The object is initialized here and freed at the end.
 
     `points` and `step_sizes`, if given, are the communication points t_n and
     step sizes h_n (n = 0..n_steps-1) passed to fmi2DoStep instead of n*h and
@@ -265,20 +281,29 @@ def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, mas
     sizes = [h] * n_steps if step_sizes is None else [float(x) for x in step_sizes]
     if len(points) != n_steps or len(sizes) != n_steps:
         raise ValueError(f"{len(points)} communication points and {len(sizes)} step sizes for {n_steps} steps")
+    if specimen is not None and specimen_path is not None:
+        raise ValueError("run_closed_loop: give specimen or specimen_path, not both")
+    if isinstance(specimen, (str, os.PathLike)):
+        specimen_path, specimen = specimen, None
+    if specimen is not None and specimen_start is not None:
+        raise ValueError("run_closed_loop: specimen_start is for a specimen FMU; build the Python specimen "
+                         f"{specimen!r} with its parameters instead")
     plant = Slave(plant_path, "plant")
     ctrl = Slave(ctrl_path, "controller")
     spec = Slave(specimen_path, "specimen") if specimen_path is not None else None
-    plant_out = PLANT_OUT + ([PLANT_VELOCITY] if spec else [])
+    plant_out = PLANT_OUT + ([PLANT_VELOCITY] if spec or specimen is not None else [])
     try:
         stop = n_steps * h
         plant.initialize(plant_start, 0.0, stop)
         ctrl.initialize(ctrl_start, 0.0, stop)
         if spec:
             spec.initialize(specimen_start, 0.0, stop)
+        if specimen is not None:
+            specimen.initialize(0.0, stop)
 
         P = np.zeros((n_steps, len(plant_out)))
         C = np.zeros((n_steps, len(CTRL_OUT)))
-        np_, nc = len(plant_out), len(CTRL_OUT)
+        np_, nc, ns_ = len(plant_out), len(CTRL_OUT), len(CTRL_SENSORS)
         pvr = plant.vr_array(plant_out)
         pin = plant.vr_array(["valve_command"])
         cin = ctrl.vr_array(CTRL_SENSORS)
@@ -297,8 +322,12 @@ def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, mas
         pbase, cbase = P.ctypes.data, C.ctypes.data
         prow, crow = 8 * np_, 8 * nc
         slaves = (plant, ctrl)
-        if spec:
-            return _run_with_specimen(plant, ctrl, spec, plant_out, P, C, points, sizes, master)
+        if spec or specimen is not None:
+            from . import specimen_loop
+
+            if spec:
+                return specimen_loop.run_fmu(plant, ctrl, spec, plant_out, P, C, points, sizes, master)
+            return specimen_loop.run_python(plant, ctrl, specimen, plant_out, P, C, points, sizes, master)
         t0 = _time.perf_counter()
         if master == "gauss-seidel":
             for n in range(n_steps):
@@ -306,7 +335,7 @@ def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, mas
                 pa = pbase + n * prow
                 ca = cbase + n * crow
                 s = p_get(pc, pvr_a, np_, pa)          # plant outputs at t_n
-                s |= c_set(cc, cin_a, 3, pa)           # -> controller sensors
+                s |= c_set(cc, cin_a, ns_, pa)         # -> controller sensors
                 s |= c_get(cc, cvr_a, nc, ca)          # controller outputs at t_n
                 s |= p_set(pc, pin_a, 1, ca)           # valve_command -> plant
                 s |= p_step(pc, t, hn, 1)
@@ -320,7 +349,7 @@ def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, mas
                 ca = cbase + n * crow
                 s = p_get(pc, pvr_a, np_, pa)          # plant outputs at t_n
                 s |= c_get(cc, cvr_a, nc, ca)          # controller outputs at t_n (inputs of t_(n-1))
-                s |= c_set(cc, cin_a, 3, pa)
+                s |= c_set(cc, cin_a, ns_, pa)
                 s |= p_set(pc, pin_a, 1, ca)
                 s |= p_step(pc, t, hn, 1)
                 s |= c_step(cc, t, hn, 1)
@@ -338,82 +367,8 @@ def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, mas
         ctrl.free()
         if spec:
             spec.free()
-
-
-def _run_with_specimen(plant, ctrl, spec, plant_out, P, C, points, sizes, master):
-    """The loop of run_closed_loop with the specimen FMU (initialized instances)."""
-    n_steps = len(points)
-    assert plant_out[1] == "table_acceleration_sensor" and plant_out[3:7] == [
-        "table_acceleration", "specimen_force", "table_displacement", PLANT_VELOCITY]
-    S = np.zeros((n_steps, len(SPECIMEN_OUT)))
-    np_, nc, ns = P.shape[1], C.shape[1], S.shape[1]
-    bufs = {  # keep the arrays alive while their addresses are used
-        "pvr": plant.vr_array(plant_out), "pin": plant.vr_array(["valve_command"]),
-        "pforce": plant.vr_array(["specimen_force_external"]),
-        "psens": plant.vr_array(["table_acceleration_sensor"]),
-        "paccf": plant.vr_array(["table_acceleration", "specimen_force"]),
-        "cin": ctrl.vr_array(CTRL_SENSORS), "cvr": ctrl.vr_array(CTRL_OUT),
-        "spos": spec.vr_array(["table_displacement", "table_velocity"]),
-        "sacc": spec.vr_array(["table_acceleration"]), "sout": spec.vr_array(SPECIMEN_OUT),
-    }
-    a = {k: ctypes.addressof(v) for k, v in bufs.items()}
-    pvr_a, pin_a, pforce_a, psens_a, paccf_a = a["pvr"], a["pin"], a["pforce"], a["psens"], a["paccf"]
-    cin_a, cvr_a, spos_a, sacc_a, sout_a = a["cin"], a["cvr"], a["spos"], a["sacc"], a["sout"]
-    pc, cc, sc = _addr(plant.fmu.component), _addr(ctrl.fmu.component), _addr(spec.fmu.component)
-    p_get, p_set, p_step = (plant.raw(f, p) for f, p in
-                            (("fmi2GetReal", _GETSET), ("fmi2SetReal", _GETSET), ("fmi2DoStep", _DOSTEP)))
-    c_get, c_set, c_step = (ctrl.raw(f, p) for f, p in
-                            (("fmi2GetReal", _GETSET), ("fmi2SetReal", _GETSET), ("fmi2DoStep", _DOSTEP)))
-    s_get, s_set, s_step = (spec.raw(f, p) for f, p in
-                            (("fmi2GetReal", _GETSET), ("fmi2SetReal", _GETSET), ("fmi2DoStep", _DOSTEP)))
-    pbase, cbase, sbase = P.ctypes.data, C.ctypes.data, S.ctypes.data
-    prow, crow, srow = 8 * np_, 8 * nc, 8 * ns
-    slaves = (plant, ctrl, spec)
-    t0 = _time.perf_counter()
-    if master == "gauss-seidel":
-        for n in range(n_steps):
-            t, hn = points[n], sizes[n]
-            pa, ca, sa = pbase + n * prow, cbase + n * crow, sbase + n * srow
-            s = p_get(pc, pvr_a, np_, pa)          # plant outputs at t_n
-            s |= s_set(sc, spos_a, 2, pa + 40)     # table displacement, velocity -> specimen
-            s |= s_get(sc, sout_a, ns, sa)         # base force at t_n
-            s |= p_set(pc, pforce_a, 1, sa)        # -> plant specimen_force_external
-            s |= p_get(pc, psens_a, 1, pa + 8)     # sensor, acceleration, force again:
-            s |= p_get(pc, paccf_a, 2, pa + 24)    # they depend directly on that force
-            s |= s_set(sc, sacc_a, 1, pa + 24)     # table acceleration -> specimen
-            s |= c_set(cc, cin_a, 3, pa)           # -> controller sensors
-            s |= c_get(cc, cvr_a, nc, ca)          # controller outputs at t_n
-            s |= p_set(pc, pin_a, 1, ca)           # valve_command -> plant
-            s |= p_step(pc, t, hn, 1)
-            s |= c_step(cc, t, hn, 1)
-            s |= s_step(sc, t, hn, 1)
-            if s > 1:
-                _check(s, "Gauss-Seidel step", slaves, n)
-    else:
-        for n in range(n_steps):
-            t, hn = points[n], sizes[n]
-            pa, ca, sa = pbase + n * prow, cbase + n * crow, sbase + n * srow
-            s = p_get(pc, pvr_a, np_, pa)          # every output at t_n, as it stands
-            s |= c_get(cc, cvr_a, nc, ca)
-            s |= s_get(sc, sout_a, ns, sa)
-            s |= s_set(sc, spos_a, 2, pa + 40)     # then every input
-            s |= s_set(sc, sacc_a, 1, pa + 24)
-            s |= p_set(pc, pforce_a, 1, sa)
-            s |= c_set(cc, cin_a, 3, pa)
-            s |= p_set(pc, pin_a, 1, ca)
-            s |= p_step(pc, t, hn, 1)
-            s |= c_step(cc, t, hn, 1)
-            s |= s_step(sc, t, hn, 1)
-            if s > 1:
-                _check(s, "Jacobi step", slaves, n)
-    wall = _time.perf_counter() - t0
-    out = {name: P[:, i].copy() for i, name in enumerate(plant_out)}
-    out.update({name: C[:, i].copy() for i, name in enumerate(CTRL_OUT)})
-    out.update({name: S[:, i].copy() for i, name in enumerate(SPECIMEN_OUT)})
-    out["t"] = np.array(points)
-    out["wall_s"] = wall
-    out["warnings"] = plant.log.text(1) + ctrl.log.text(1) + spec.log.text(1)
-    return out
+        if specimen is not None:
+            specimen.free()
 
 
 def run_open_loop(plant_path, start_values, valve_command, h, n_steps, outputs):

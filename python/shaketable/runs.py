@@ -46,8 +46,18 @@ class Run:
     dob: bool = False
     duration_s: float = 40.0  # reference_duration (SPEC.md section 4)
     seed: int = 1  # reference_seed
+    # "module:function" making a Python specimen (shaketable.specimens) from the run's
+    # (mass, stiffness, damping); the plant then runs it with specimen_model = external.
+    # Workers import the module, so it must be importable there (not __main__).
+    specimen_factory: Optional[str] = None
 
     def __post_init__(self):
+        if self.specimen_factory is not None:
+            if self.f_hz is None:
+                raise ValueError(f"Run: specimen_factory {self.specimen_factory!r} needs f_hz, mass_ratio and zeta")
+            mod, _, fn = str(self.specimen_factory).partition(":")
+            if not mod or not fn:
+                raise ValueError(f"Run: specimen_factory {self.specimen_factory!r} is not 'module:function'")
         if self.preset not in PRESETS:
             raise ValueError(f"unknown preset {self.preset!r} (known: {', '.join(PRESETS)})")
         if self.duration_s * spectra.FS < spectra.NPERSEG:
@@ -69,7 +79,8 @@ class Run:
         d = "dob" if self.dob else "nodob"
         if self.bare:
             return f"{self.signal_key}/bare/{d}"
-        return f"{self.signal_key}/f{self.f_hz:.6g}/mr{self.mass_ratio:.6g}/z{self.zeta:.6g}/{d}"
+        py = f"/py:{self.specimen_factory}" if self.specimen_factory else ""
+        return f"{self.signal_key}/f{self.f_hz:.6g}/mr{self.mass_ratio:.6g}/z{self.zeta:.6g}{py}/{d}"
 
     def bare_run(self):
         """The bare table (DOB off) under the same preset and signal."""
@@ -83,8 +94,21 @@ class Run:
     def plant_start(self, m_t=M_T):
         if self.bare:
             return {"specimen_model": "none"}
+        if self.specimen_factory:
+            return {"specimen_model": "external"}
         m_b, k_b, c_b = self.specimen(m_t)
         return {"specimen_model": "linear", "M_b": m_b, "K_b": k_b, "C_b": c_b}
+
+    def python_specimen(self, m_t=M_T):
+        """The Python specimen of specimen_factory (imported here), or None."""
+        if not self.specimen_factory:
+            return None
+        import importlib
+
+        mod, _, fn = self.specimen_factory.partition(":")
+        factory = getattr(importlib.import_module(mod), fn)
+        m_b, k_b, c_b = self.specimen(m_t)
+        return factory(mass=m_b, stiffness=k_b, damping=c_b)
 
     def ctrl_start(self):
         d = dict(PRESETS[self.preset])
@@ -117,7 +141,8 @@ def _nan_metrics():
 def _simulate(plant, ctrl, run, m_t):
     """Run the closed loop (Gauss-Seidel, h = Ts) for the record of the signal."""
     n = int(round(run.duration_s / cosim.H))
-    out = cosim.run_closed_loop(local_path(plant), local_path(ctrl), run.plant_start(m_t), run.ctrl_start(), n)
+    out = cosim.run_closed_loop(local_path(plant), local_path(ctrl), run.plant_start(m_t), run.ctrl_start(), n,
+                                specimen=run.python_specimen(m_t))
     a = out["table_acceleration"]
     r = out["acceleration_reference_used"]
     finite = bool(np.all(np.isfinite(a)) and np.all(np.isfinite(out["valve_command"])))

@@ -62,16 +62,17 @@ def _dobs(dob):
     return {"both": (False, True), "on": (True,), "off": (False,)}[dob]
 
 
-def grid(freqs, mass_ratios, zetas=(ZETA_PAPER,), dob="both", presets=("tuned",), duration_s=40.0, seed=1):
-    """Every combination of the axes."""
+def grid(freqs, mass_ratios, zetas=(ZETA_PAPER,), dob="both", presets=("tuned",), duration_s=40.0, seed=1,
+         specimen_factory=None):
+    """Every combination of the axes (specimen_factory: see Run)."""
     return [
-        Run(p, float(f), float(mr), float(z), d, float(duration_s), int(seed))
+        Run(p, float(f), float(mr), float(z), d, float(duration_s), int(seed), specimen_factory)
         for p, z, mr, f, d in itertools.product(presets, zetas, mass_ratios, freqs, _dobs(dob))
     ]
 
 
 def random_sample(n, freq_range=(1.0, 20.0), mass_ratio_range=(0.05, 0.5), zeta_range=(ZETA_PAPER, ZETA_PAPER),
-                  dob="both", presets=("tuned",), duration_s=40.0, seed=1, sample_seed=0):
+                  dob="both", presets=("tuned",), duration_s=40.0, seed=1, sample_seed=0, specimen_factory=None):
     """n specimens drawn at random: frequency log-uniform, mass ratio uniform,
     damping ratio log-uniform; each run with every DOB setting and preset (so
     the DOB on/off pairs share their specimen)."""
@@ -82,7 +83,7 @@ def random_sample(n, freq_range=(1.0, 20.0), mass_ratio_range=(0.05, 0.5), zeta_
     mr = rng.uniform(mass_ratio_range[0], mass_ratio_range[1], n)
     z = np.exp(rng.uniform(lz[0], lz[1], n))
     return [
-        Run(p, float(fi), float(mi), float(zi), d, float(duration_s), int(seed))
+        Run(p, float(fi), float(mi), float(zi), d, float(duration_s), int(seed), specimen_factory)
         for p in presets for fi, mi, zi in zip(f, mr, z) for d in _dobs(dob)
     ]
 
@@ -420,6 +421,10 @@ def build_parser():
                    help="reference_duration [s] of the built-in signal (>= 6.6 s: one Welch segment)")
     p.add_argument("--seed", type=int, default=1, help="reference_seed of the built-in signal")
     p.add_argument("--sample-seed", type=int, default=0, help="seed of --random")
+    p.add_argument("--specimen-factory", metavar="MODULE:FUNCTION", default=None,
+                   help="a Python specimen (e.g. shaketable.specimens.examples:bouc_wen_sdof_specimen, an OpenSees "
+                        "model) made by FUNCTION(mass=M_b, stiffness=K_b, damping=C_b) for each run, in place of "
+                        "the plant's linear specimen; importable on the workers")
     p.add_argument("--out", required=True, type=pathlib.Path,
                    help="output directory (results.jsonl, results.parquet, results.csv, heat maps); "
                         "running again with the same --out resumes")
@@ -442,8 +447,8 @@ def runs_from_args(a):
     freqs, mrs, zetas = parse_axis(a.freq), parse_axis(a.mass_ratio), parse_axis(a.zeta)
     if a.random:
         return random_sample(a.random, _range(freqs), _range(mrs), _range(zetas), a.dob, presets,
-                             a.duration, a.seed, a.sample_seed)
-    return grid(freqs, mrs, zetas, a.dob, presets, a.duration, a.seed)
+                             a.duration, a.seed, a.sample_seed, a.specimen_factory)
+    return grid(freqs, mrs, zetas, a.dob, presets, a.duration, a.seed, a.specimen_factory)
 
 
 def main(argv=None):

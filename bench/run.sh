@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Every benchmark in one command (bench/README.md): packages the FMUs, runs
-# criterion (cargo bench -p bench), the fmpy overhead measurement, the
+# criterion (cargo bench -p bench), the fmpy overhead measurement, the OpenSees
+# specimens' cost per step (bench/opensees_cost.py), the
 # callgrind instruction counts and the runner's `paper` command, then writes
 # the table to target/bench/summary.md.
 # Takes about 5 minutes. Not part of tests/run.sh: speed is measured here only.
@@ -23,6 +24,13 @@ if [ $# -eq 0 ]; then
     echo "== fmpy overhead (bench/fmpy_overhead.py)"
     [ -x .venv/bin/python ] || tests/setup-python.sh
     .venv/bin/python bench/fmpy_overhead.py
+
+    echo "== OpenSees specimens against Specimen.fmu (bench/opensees_cost.py)"
+    if .venv/bin/python -c "from shaketable.specimens import import_opensees; import_opensees()" 2>/dev/null; then
+        .venv/bin/python bench/opensees_cost.py
+    else
+        echo "openseespy cannot be imported here: no OpenSees figures"
+    fi
 
     echo "== Instructions per step (bench/instructions.sh, callgrind)"
     bench/instructions.sh

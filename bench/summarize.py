@@ -3,7 +3,8 @@
 
 Reads criterion's estimates (target/criterion/**/new/estimates.json: the median
 of the per-sample means, in ns per call or per step), the fmpy overhead
-(target/bench/fmpy_overhead.json), the runner's `paper` timing
+(target/bench/fmpy_overhead.json), the OpenSees specimens' cost
+(target/bench/opensees_cost.json), the runner's `paper` timing
 (target/bench/paper_seconds.txt) and the callgrind instruction counts
 (target/bench/instructions.json, from bench/instructions.sh; with
 target/bench/instructions-before.json for a "before" column), and writes
@@ -137,6 +138,25 @@ def instruction_table(bench):
     return lines
 
 
+def opensees_rows(bench, before):
+    """The OpenSees specimens' cost per step against Specimen.fmu's (bench/opensees_cost.py)."""
+    path = bench / "opensees_cost.json"
+    if not path.exists():
+        return []
+    r = json.loads(path.read_text())
+    pad = " |" if before else ""
+    lines = [f"| **OpenSees specimens vs Specimen.fmu, per 0.2 ms step ({r['duration_s']:g} s, Python master)** | | |{pad}"]
+    for name, x in r["examples"].items():
+        twin = "Specimen.fmu" if x["fmu_twin"] else "Specimen.fmu's linear SDOF (no twin)"
+        calls = x.get("specimen_us_by_call", {})
+        top = ", ".join(f"{k} {v:.1f} µs" for k, v in list(calls.items())[:3])
+        lines.append(f"| OpenSees {name}: specimen alone (against {twin} {x['fmu_specimen_us']:.2f} µs; {top}) "
+                     f"| {x['opensees_specimen_us']:.1f} µs | |{pad}")
+        lines.append(f"| OpenSees {name}: whole closed-loop step (against {x['fmu_loop_us']:.1f} µs) "
+                     f"| {x['opensees_loop_us']:.1f} µs | |{pad}")
+    return lines
+
+
 def main():
     target = target_dir()
     est = estimates(target / "criterion")
@@ -170,6 +190,7 @@ def main():
                     f"{x['noop_us_per_step']:.2f} µs/step; our FMUs {x['fmu_ns_per_step']:.0f} ns/step, quartiles "
                     f"{q[0]:.0f}–{q[1]:.0f}) | {share:.1f} %{ok} | ≤ 5 % |" + (" |" if before else "")
                 )
+    lines += opensees_rows(target / "bench", before)
     paper = target / "bench" / "paper_seconds.txt"
     if paper.exists():
         lines.append(

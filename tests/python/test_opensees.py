@@ -211,21 +211,41 @@ def test_bad_specimens_are_refused_with_names():
         a.free()
 
 
-def test_sweep_runs_an_opensees_specimen(tmp_path, plant_fmu, controller_fmu):
-    """A sweep point whose specimen is made by a factory (module:function) runs,
-    in this process, with the plant external: its table acceleration differs from
-    the built-in linear specimen's run by the splitting error (NRMSE < 2e-2, as
-    above) -- the factory gets the run's M_b, K_b, C_b."""
+@pytest.mark.parametrize("example", ["bouc-wen", "fibre-column"])
+def test_parameter_excitation_equals_a_new_pattern_each_step(example, plant_fmu, controller_fmu):
+    """The default excitation updates one UniformExcitation's factor (an OpenSees
+    parameter); a new Constant series and pattern each step is the plain way.
+    Both must apply the same -M r a_n: bit-identical base forces over 1 s."""
+    forces = []
+    for how in ("parameter", "recreate"):
+        spec = ex.EXAMPLES[example]()
+        spec.excitation = how
+        forces.append(run_closed_loop(plant_fmu, controller_fmu, EXTERNAL, CTRL, 5000, specimen=spec)["base_force"])
+    assert np.max(np.abs(forces[0])) > 100.0, "the specimen barely loads the table"
+    assert np.array_equal(forces[0], forces[1]), f"max difference {np.max(np.abs(forces[0] - forces[1]))} N"
+
+
+def test_sweep_runs_an_opensees_specimen_serially_and_on_dask(tmp_path, plant_fmu, controller_fmu):
+    """A sweep point whose specimen is made by a factory (module:function, from
+    the run's M_b, K_b, C_b) runs with the plant external, in this process and on
+    a Dask worker process, bit for bit alike; its table acceleration RMS differs
+    from the built-in linear specimen's run by the splitting error (< 2e-2, as
+    above)."""
     from shaketable.runs import Run
     from shaketable.sweep import run_sweep
 
     kw = dict(preset="tuned", f_hz=6.55, mass_ratio=590.0 / 2700.0, zeta=0.001, dob=True, duration_s=6.6)
-    runs = [Run(**kw, specimen_factory="shaketable.specimens.examples:linear_sdof_specimen"), Run(**kw)]
-    res = run_sweep(runs, tmp_path, plant=plant_fmu, controller=controller_fmu, serial=True, progress=False,
-                    plots=False)
-    t = res.table.set_index("key")
-    os_key, lin_key = runs[0].key, runs[1].key
+    opensees = Run(**kw, specimen_factory="shaketable.specimens.examples:linear_sdof_specimen")
+    runs = [opensees, Run(**kw)]
+    serial = run_sweep(runs, tmp_path / "serial", plant=plant_fmu, controller=controller_fmu, serial=True,
+                       progress=False, plots=False).table.set_index("key")
+    dask = run_sweep([opensees], tmp_path / "dask", plant=plant_fmu, controller=controller_fmu, n_workers=1,
+                     progress=False, plots=False).table.set_index("key")
+    os_key, lin_key = opensees.key, runs[1].key
     assert "/py:shaketable.specimens.examples:linear_sdof_specimen/" in os_key
-    assert t.loc[os_key, "error"] == "" and t.loc[os_key, "finite"], t.loc[os_key, "error"]
-    d = abs(t.loc[os_key, "rms_table_acceleration"] - t.loc[lin_key, "rms_table_acceleration"])
-    assert d / t.loc[lin_key, "rms_table_acceleration"] < 2e-2
+    for t in (serial, dask):
+        assert t.loc[os_key, "error"] == "" and t.loc[os_key, "finite"], t.loc[os_key, "error"]
+    assert dask.loc[os_key, "acceleration_sha256"] == serial.loc[os_key, "acceleration_sha256"]
+    assert dask.loc[os_key, "pid"] != serial.loc[os_key, "pid"], "the Dask run ran in this process"
+    d = abs(serial.loc[os_key, "rms_table_acceleration"] - serial.loc[lin_key, "rms_table_acceleration"])
+    assert d / serial.loc[lin_key, "rms_table_acceleration"] < 2e-2

@@ -87,14 +87,18 @@ class OpenSees:
     substeps     OpenSees analysis steps per communication step (>= 1).
     record       {name: (node, dof)}: relative displacements [m] reported
                  after base_force by outputs() (the master records them).
-    pattern_tag, series_tag: tags of the excitation this class owns; keep them
-                 out of your model's.
+    pattern_tag, series_tag, parameter_tag: tags of the excitation this class
+                 owns; keep them out of your model's.
+    excitation   how a_n reaches the pattern: "parameter" (one UniformExcitation
+                 whose factor is an OpenSees parameter, updated each step) or
+                 "recreate" (a new Constant series and pattern each step; slower,
+                 the same numbers).
     """
 
     def __init__(self, build, base_nodes, dof=1, *, build_args=None, integrator=("Newmark", 0.5, 0.25),
                  algorithm=("Newton",), test=("NormDispIncr", 1e-12, 50), system=("BandGeneral",),
                  constraints=("Plain",), numberer=("RCM",), substeps=1, record=None, pattern_tag=987_001,
-                 series_tag=987_001, name=None):
+                 series_tag=987_001, parameter_tag=987_001, excitation="parameter", name=None):
         if not callable(build):
             raise TypeError(f"OpenSees: build must be a function(ops, ...), got {build!r}")
         nodes = (base_nodes,) if isinstance(base_nodes, int) else tuple(base_nodes)
@@ -115,7 +119,10 @@ class OpenSees:
             if not (isinstance(nd, tuple) and len(nd) == 2 and all(isinstance(x, int) for x in nd)):
                 raise ValueError(f"OpenSees: record[{k!r}] must be (node, dof), got {nd!r}")
         self.output_names = ("base_force",) + tuple(self.record)
-        self.pattern_tag, self.series_tag = int(pattern_tag), int(series_tag)
+        if excitation not in ("parameter", "recreate"):
+            raise ValueError(f"OpenSees: excitation must be 'parameter' or 'recreate', got {excitation!r}")
+        self.excitation = excitation
+        self.pattern_tag, self.series_tag, self.parameter_tag = int(pattern_tag), int(series_tag), int(parameter_tag)
         self.name = name or getattr(build, "__name__", "opensees")
         self._ops = None
         self._log = None
@@ -166,6 +173,16 @@ class OpenSees:
         self._t0 = float(start_time)
         self._acc = None  # the acceleration the excitation pattern carries now
         self._acc_next = 0.0
+        if self.excitation == "parameter":
+            try:
+                ops.timeSeries("Constant", self.series_tag, "-factor", 1.0)
+                ops.pattern("UniformExcitation", self.pattern_tag, self.dof, "-accel", self.series_tag)
+                ops.parameter(self.parameter_tag, "loadPattern", self.pattern_tag, "factor")
+                ops.updateParameter(self.parameter_tag, 0.0)  # the pattern's scale factor: the table at rest
+            except Exception as e:
+                raise OpenSeesError(f"OpenSees.initialize: the excitation (series, pattern {self.pattern_tag}, "
+                                    f"parameter {self.parameter_tag}) failed: {e}{self._new_messages()}") from e
+            self._acc = 0.0
         self._n = 0
         self._force = self._base_reaction()
 
@@ -212,7 +229,10 @@ class OpenSees:
         if not (h > 0.0 and math.isfinite(h)):
             raise ValueError(f"OpenSees.step: communication step h = {h} s must be positive and finite")
         a = self._acc_next
-        if a != self._acc:  # a new excitation: OpenSees has no cheaper way to change a pattern's factor
+        if a != self._acc and self.excitation == "parameter":
+            ops.updateParameter(self.parameter_tag, a)  # the pattern's factor: -M r a applied
+            self._acc = a
+        elif a != self._acc:
             if self._acc is not None:
                 ops.remove("loadPattern", self.pattern_tag)
                 ops.remove("timeSeries", self.series_tag)

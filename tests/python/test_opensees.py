@@ -64,32 +64,48 @@ def test_openseespy_imports_in_a_fresh_process():
     assert r.returncode == 0 and r.stdout.strip()[:1].isdigit(), r.stderr[-2000:]
 
 
-def test_linear_sdof_reproduces_the_built_in_linear_specimen(plant_fmu, controller_fmu):
-    """The OpenSees linear SDOF against the plant's built-in linear specimen (same
-    M_b, K_b, C_b). The OpenSees specimen's force is held over each step (explicit
-    coupling, as Specimen.fmu's), which delays it by h/2 on average: a splitting
-    error of order h. fmu-specimen/tests/three_fmu.rs derives its size for
-    Specimen.fmu, (h/2) dD/dt / M_t ~ 5e-3 m/s2 against 1 m/s2 RMS, and bounds the
-    table-acceleration NRMSE by 2e-2; the OpenSees specimen gets the same bound.
-    Newmark's own error (second order in h) is far below it. Measured: 8.1e-3 at
-    0.2 ms (Specimen.fmu: 9.1e-3), 4.1e-3 at 0.1 ms: ratio 1.97."""
+def test_linear_sdof_reproduces_the_built_in_linear_specimen(plant_fmu, controller_fmu, specimen_fmu):
+    """The OpenSees linear SDOF on the table, at h = 0.2 ms and 0.1 ms:
+
+    * against the plant's built-in linear specimen (same M_b, K_b, C_b): the
+      specimen's force is held over each step (explicit coupling, as
+      Specimen.fmu's), a splitting error of order h. fmu-specimen/tests/three_fmu.rs
+      derives its size for Specimen.fmu, (h/2) dD/dt / M_t ~ 5e-3 m/s2 against
+      1 m/s2 RMS, and bounds the table-acceleration NRMSE by 2e-2 and max |dD| /
+      max |D| by 1.2e-2; the OpenSees specimen gets the same bounds, and its
+      NRMSE must halve with h. Measured: NRMSE 9.10e-3 (Specimen.fmu: 9.10e-3),
+      4.56e-3 at 0.1 ms (ratio 2.00); max |dD| / max |D| 6.0e-3.
+    * against Specimen.fmu's linear storey on the same loop: both hold the force
+      and re-anchor on the table's motion, so only the integrators differ.
+      Specimen.fmu's is exact; Newmark's average acceleration lengthens the
+      period by (w h)^2 / 12 = 5.7e-6 at 6.6 Hz, 9.2e-4 rad of phase over the 26
+      cycles of the 4 s: a force error of at most ~9.2e-4 of the peak, second
+      order in h (quartering with h). Measured: 4.8e-4, 1.2e-4 at 0.1 ms."""
     res = {}
     for h in (H, H / 2):
         two = _run(plant_fmu, controller_fmu, h, plant=LINEAR)
+        fmu = _run(plant_fmu, controller_fmu, h, specimen_path=specimen_fmu,
+                   specimen_start={"storeys": 1, "storey_model": "linear", "m_1": ex.M, "k_1": ex.K, "c_1": ex.C})
         os_ = _run(plant_fmu, controller_fmu, h, specimen=ex.linear_sdof_specimen())
         assert np.array_equal(os_["specimen_force"], os_["base_force"]), "the plant did not take the force"
         res[h] = (_nrmse(os_["table_acceleration"], two["table_acceleration"]),
-                  _peak(os_["base_force"] - two["specimen_force"]) / _peak(two["specimen_force"]))
-    (a, da), (b, db) = res[H], res[H / 2]
-    REPORT["linear_sdof_vs_built_in"] = {"nrmse_table_acceleration": {"0.2ms": a, "0.1ms": b}, "ratio": a / b,
-                                         "max_abs_dD_over_peak_D": {"0.2ms": da, "0.1ms": db}}
-    assert a < 2e-2, f"table acceleration NRMSE {a:.3e} at h = {H}"
+                  _peak(os_["base_force"] - two["specimen_force"]) / _peak(two["specimen_force"]),
+                  _peak(os_["base_force"] - fmu["base_force"]) / _peak(fmu["base_force"]))
+    (a, da, fa), (b, db, fb) = res[H], res[H / 2]
+    REPORT["linear_sdof"] = {
+        "vs_built_in": {"nrmse_table_acceleration": {"0.2ms": a, "0.1ms": b}, "ratio": a / b,
+                        "max_abs_dD_over_peak_D": {"0.2ms": da, "0.1ms": db}},
+        "vs_specimen_fmu": {"max_abs_dD_over_peak_D": {"0.2ms": fa, "0.1ms": fb}, "ratio": fa / fb}}
+    assert a < 2e-2 and da < 1.2e-2, f"vs the built-in specimen: NRMSE {a:.3e}, max |dD| / max |D| {da:.3e}"
     assert 1.7 < a / b < 2.3, f"NRMSE {a:.3e} at h, {b:.3e} at h/2: not first order in h"
+    assert fa < 9.2e-4, f"vs Specimen.fmu: max |dD| / max |D| {fa:.3e} above Newmark's phase error"
+    assert 3.4 < fa / fb < 4.6, f"vs Specimen.fmu: {fa:.3e} at h, {fb:.3e} at h/2: not second order in h"
 
 
 def test_bouc_wen_sdof_reproduces_specimen_fmu_bouc_wen_storey(plant_fmu, controller_fmu, specimen_fmu):
     """OpenSees's BoucWen SDOF (the mapping of examples.py) against Specimen.fmu's
-    Bouc-Wen storey, both external specimens on the same closed loop. They differ by
+    Bouc-Wen storey, both external specimens on the same closed loop, both
+    holding the force and re-anchoring on the table's motion. They differ by
 
         dD(m) = dD_c + dD_mat / m        (m = OpenSees steps per 0.2 ms step)
 
@@ -97,20 +113,18 @@ def test_bouc_wen_sdof_reproduces_specimen_fmu_bouc_wen_storey(plant_fmu, contro
       each strain increment du (first order). Its leading local error is
       du^2 z''/2 with z'' = Phi_z Phi (z' = Phi(z) along the strain); summed
       along a loading branch it is (du/2) times the change of Phi there, at most
-      1 (Phi falls from 1 to 0 on yielding, beta = gamma = 0.5 unloads with
+      1 (Phi falls from 1 to 0 on yielding; beta = gamma = 0.5 unloads with
       Phi = 1 and carries the error unchanged), and the next loading branch
       contracts it. So at most the current and the previous branch's errors
       stand: |e_z| <= du, a force error of (1 - alpha) k du, with du =
-      max |d(drift)/dt| h / m. Measured: 2 max|dD(1) - dD(2)| = 8.7e-3 of the
+      max |d(drift)/dt| h / m. Measured: 2 max|dD(1) - dD(2)| = 4.6e-3 of the
       peak force against the bound 1.0e-2.
-    * dD_c: the rest (m -> infinity, Richardson: 2 dD(2) - dD(1)), first order
-      in h: the held acceleration (Newmark sees it at the ends of its steps;
-      Specimen.fmu integrates the held quadratic exactly and re-anchors on the
-      table's displacement and velocity) and Newmark's error. Bounded by the
-      held-force bound of fmu-specimen/tests/three_fmu.rs, 1.2e-2 of the peak.
-      Measured: 4.5e-3.
+    * dD_c: the rest (m -> infinity, Richardson: 2 dD(2) - dD(1)): Newmark's
+      period error against Specimen.fmu's exact linear part, at most 9.2e-4 of
+      the peak (test_linear_sdof_reproduces_the_built_in_linear_specimen).
+      Measured: 2e-5 (yielding lowers the frequency and bounds the force).
     First order in m is checked by the ratio of successive differences:
-    |dD(1) - dD(2)| / |dD(2) - dD(4)| = 2 (measured 2.004)."""
+    |dD(1) - dD(2)| / |dD(2) - dD(4)| = 2 (measured 2.01)."""
     fmu = _run(plant_fmu, controller_fmu, specimen_path=specimen_fmu, specimen_start=FMU_BOUC_WEN)
     d_ref = fmu["base_force"]
     peak = _peak(d_ref)
@@ -119,18 +133,18 @@ def test_bouc_wen_sdof_reproduces_specimen_fmu_bouc_wen_storey(plant_fmu, contro
     dd = {m: r["base_force"] - d_ref for m, r in runs.items()}
     ratio = float(np.linalg.norm(dd[1] - dd[2]) / np.linalg.norm(dd[2] - dd[4]))
     material = 2 * _peak(dd[1] - dd[2]) / peak
-    coupling = _peak(2 * dd[2] - dd[1]) / peak
+    rest = _peak(2 * dd[2] - dd[1]) / peak
     total = _peak(dd[1]) / peak
     drift_rate = _peak(np.gradient(runs[1]["floor_displacement_1"], H))
     bound = (1 - ex.BOUC_WEN["alpha"]) * ex.K * drift_rate * H / peak
     REPORT["bouc_wen_sdof_vs_specimen_fmu"] = {
         "max_abs_dD_over_peak": {f"m={m}": _peak(d) / peak for m, d in dd.items()}, "ratio_m": ratio,
-        "material_part_m1": material, "material_bound_m1": bound, "coupling_part": coupling,
+        "material_part_m1": material, "material_bound_m1": bound, "extrapolated_rest": rest,
         "nrmse_table_acceleration_m1": _nrmse(runs[1]["table_acceleration"], fmu["table_acceleration"])}
     assert 1.7 < ratio < 2.3, f"successive differences in m shrink by {ratio:.3f}, not 2 (first order)"
     assert material < bound, f"material error {material:.3e} of the peak force, bound {bound:.3e}"
-    assert coupling < 1.2e-2, f"extrapolated (m -> inf) difference {coupling:.3e} of the peak force"
-    assert total < bound + 1.2e-2, f"max |dD| / peak {total:.3e}"
+    assert rest < 9.2e-4, f"extrapolated (m -> inf) difference {rest:.3e} of the peak force"
+    assert total < bound + 9.2e-4, f"max |dD| / peak {total:.3e}"
 
 
 def test_two_storey_modal_frequencies_match_specimen_fmu(specimen_fmu):

@@ -163,3 +163,52 @@ def test_three_fmus_reproduce_the_built_in_linear_specimen(runner):
     dd = float(np.max(np.abs(d3 - d2)) / np.max(np.abs(d2)))
     REPORT["three_vs_two"] = {"nrmse_table_acceleration": nrmse, "max_abs_dD_over_peak_D": dd}
     assert nrmse < NRMSE_TOL, f"table acceleration NRMSE {nrmse:.3e} (3 FMUs vs built-in linear specimen)"
+
+
+class _FmuAsPythonSpecimen:
+    """Specimen.fmu behind the Python specimen interface (shaketable.specimens):
+    each method is the fmi2 call the FMU loop makes in its place."""
+
+    output_names = ("base_force",)
+
+    def __init__(self, path, start):
+        self.path, self.start = path, start
+
+    def initialize(self, start_time, stop_time):
+        from cosim import Slave
+
+        self.s = Slave(self.path, "specimen")
+        self.s.initialize(self.start, start_time, stop_time)
+
+    def set_motion(self, displacement, velocity):
+        self.s.fmu.setReal(self.s.vrs(["table_displacement", "table_velocity"]), [displacement, velocity])
+
+    def set_acceleration(self, acceleration):
+        self.s.fmu.setReal(self.s.vrs(["table_acceleration"]), [acceleration])
+
+    def base_force(self):
+        return self.s.fmu.getReal(self.s.vrs(["base_force"]))[0]
+
+    def outputs(self):
+        return (self.base_force(),)
+
+    def step(self, t, h):
+        self.s.fmu.doStep(currentCommunicationPoint=t, communicationStepSize=h)
+
+    def free(self):
+        self.s.free()
+
+
+@pytest.mark.parametrize("master", ["gauss-seidel", "jacobi"])
+def test_python_specimen_loop_makes_the_fmu_loops_calls(master, plant_fmu, controller_fmu, specimen_fmu):
+    """A Python specimen (e.g. an OpenSees model) runs in the loop that drives
+    Specimen.fmu, its methods in place of the FMU's calls: with Specimen.fmu itself
+    behind those methods, every recorded column is bit-identical (1 s)."""
+    n = int(round(1.0 / H))
+    ref = run_closed_loop(plant_fmu, controller_fmu, PLANT3, CTRL, n, master, specimen_path=specimen_fmu,
+                          specimen_start=SPECIMEN)
+    py = run_closed_loop(plant_fmu, controller_fmu, PLANT3, CTRL, n, master,
+                         specimen=_FmuAsPythonSpecimen(specimen_fmu, SPECIMEN))
+    cols = PLANT_OUT + [PLANT_VELOCITY] + CTRL_OUT + SPECIMEN_OUT
+    differ = [c for c in cols if not np.array_equal(py[c], ref[c])]
+    assert not differ, f"{master}: the Python specimen's loop differs from the FMU's in {differ}"

@@ -5,14 +5,17 @@ uniform-excitation analysis: nodes, masses, materials, elements, damping, and
 the base node(s) fixed in the direction the table drives. `OpenSees(build,
 base_nodes, dof)` then stands where Specimen.fmu stands in the closed loop.
 
-Coupling (held base motion, force back): at each communication point t_n the
-table's acceleration a_n is applied to the model as a uniform excitation held
-over the step (OpenSees `pattern UniformExcitation` with a `Constant` series of
-factor a_n), OpenSees advances by h with your integrator, in `substeps` equal
-analysis steps, and the base force is read from the base nodes' reactions
-(`reactions -dynamic`: element, damping and inertia forces). The model's
-displacements are relative to the table. The table holds that force over
-the next step: an explicit coupling, first order in h (docs/opensees.md).
+Coupling (held base motion, force back), as Specimen.fmu's: at each
+communication point t_n the model is re-anchored on the table's displacement
+and velocity (its free nodes move by the error of the table motion that the
+integrated accelerations imply), the table's acceleration a_n is applied as a
+uniform excitation held over the step (one `pattern UniformExcitation` whose
+factor is an OpenSees parameter), OpenSees advances by h with your integrator
+in `substeps` equal analysis steps, and the base force is the sum of the base
+nodes' reactions (`reactions -dynamic`: element, damping and inertia forces).
+The model's displacements are relative to the table. The table holds that
+force over the next step: an explicit coupling, first order in h
+(docs/opensees.md).
 
 OpenSees has one model per process: only one OpenSees specimen may be live
 (initialized and not freed) at a time in a process.
@@ -93,12 +96,21 @@ class OpenSees:
                  whose factor is an OpenSees parameter, updated each step) or
                  "recreate" (a new Constant series and pattern each step; slower,
                  the same numbers).
+    anchor       re-anchor on the table's displacement and velocity at each t_n,
+                 as Specimen.fmu does: the model's free nodes are moved (in dof)
+                 by the difference between the table motion that the integrated
+                 accelerations imply and the table's own. Without it the model
+                 follows the sampled accelerations only, which in closed loop
+                 (where they jump with the held force) drifts from the table.
+                 The implied motion is that of a "ghost" node (tag ghost_tag,
+                 a unit mass on no element) added to your model.
     """
 
     def __init__(self, build, base_nodes, dof=1, *, build_args=None, integrator=("Newmark", 0.5, 0.25),
                  algorithm=("Newton",), test=("NormDispIncr", 1e-12, 50), system=("BandGeneral",),
                  constraints=("Plain",), numberer=("RCM",), substeps=1, record=None, pattern_tag=987_001,
-                 series_tag=987_001, parameter_tag=987_001, excitation="parameter", name=None):
+                 series_tag=987_001, parameter_tag=987_001, excitation="parameter", anchor=True,
+                 ghost_tag=987_001, name=None):
         if not callable(build):
             raise TypeError(f"OpenSees: build must be a function(ops, ...), got {build!r}")
         nodes = (base_nodes,) if isinstance(base_nodes, int) else tuple(base_nodes)
@@ -122,6 +134,7 @@ class OpenSees:
         if excitation not in ("parameter", "recreate"):
             raise ValueError(f"OpenSees: excitation must be 'parameter' or 'recreate', got {excitation!r}")
         self.excitation = excitation
+        self.anchor, self.ghost_tag = bool(anchor), int(ghost_tag)
         self.pattern_tag, self.series_tag, self.parameter_tag = int(pattern_tag), int(series_tag), int(parameter_tag)
         self.name = name or getattr(build, "__name__", "opensees")
         self._ops = None
@@ -162,6 +175,20 @@ class OpenSees:
         for node, d in self.record.values():
             if node not in tags:
                 raise OpenSeesError(f"OpenSees.initialize: record node {node} is not in the model")
+        self._free_nodes = []
+        if self.anchor:
+            if self.ghost_tag in tags:
+                raise OpenSeesError(f"OpenSees.initialize: node {self.ghost_tag} (ghost_tag) is in your model: "
+                                    f"pass another ghost_tag")
+            # Nodes that move with the floors: not base nodes, not fixed in dof.
+            self._free_nodes = [t for t in sorted(tags) if t not in self.base_nodes
+                                and not (t in fixed and self.dof in ops.getFixedDOFs(t))]
+            ndf = ops.getNDF()[0]
+            ops.node(self.ghost_tag, *ops.nodeCoord(self.base_nodes[0]))
+            ops.mass(self.ghost_tag, *[1.0 if i == self.dof else 0.0 for i in range(1, ndf + 1)])
+            if ndf > 1:
+                ops.fix(self.ghost_tag, *[0 if i == self.dof else 1 for i in range(1, ndf + 1)])
+            self._free_nodes.append(self.ghost_tag)  # it moves with the anchored table too
         for command, args in self.analysis:
             try:
                 getattr(ops, command)(*args)
@@ -184,6 +211,7 @@ class OpenSees:
                                     f"parameter {self.parameter_tag}) failed: {e}{self._new_messages()}") from e
             self._acc = 0.0
         self._n = 0
+        self._ref = None  # (table displacement, velocity, ghost displacement, velocity) at the last anchoring
         self._force = self._base_reaction()
 
     def free(self):
@@ -201,11 +229,26 @@ class OpenSees:
 
     # ---- the specimen protocol ---------------------------------------------
     def set_motion(self, displacement, velocity):
-        """The table's displacement and velocity at t_n. The model moves relative
-        to the table, so they do not enter it; they are checked."""
+        """The table's displacement and velocity at t_n: with `anchor`, the
+        model's free nodes move by the implied table's error against them."""
         if not (math.isfinite(displacement) and math.isfinite(velocity)):
             raise ValueError(f"OpenSees.set_motion: table_displacement = {displacement}, "
                              f"table_velocity = {velocity}: not finite")
+        if not self.anchor:
+            return
+        ops, g, dof = self._ops, self.ghost_tag, self.dof
+        gd, gv = ops.nodeDisp(g, dof), ops.nodeVel(g, dof)
+        if self._ref is not None:
+            # The ghost moves by minus the implied table's motion (relative coordinates).
+            y0, v0, gd0, gv0 = self._ref
+            ed, ev = y0 - (gd - gd0) - displacement, v0 - (gv - gv0) - velocity
+            if ed != 0.0 or ev != 0.0:
+                for node in self._free_nodes:
+                    ops.setNodeDisp(node, dof, ops.nodeDisp(node, dof) + ed, "-commit")
+                    ops.setNodeVel(node, dof, ops.nodeVel(node, dof) + ev, "-commit")
+                ops.domainChange()  # the integrator takes the moved state as its own
+                gd, gv = gd + ed, gv + ev
+        self._ref = (float(displacement), float(velocity), gd, gv)
 
     def set_acceleration(self, acceleration):
         """The table's acceleration at t_n, held over the next step."""
@@ -222,29 +265,15 @@ class OpenSees:
         return (self._force,) + tuple(ops.nodeDisp(n, d) for n, d in self.record.values())
 
     def step(self, t, h):
-        """Advance the model from t to t + h with the table's acceleration held."""
+        """Advance the model from t to t + h, the table's acceleration held."""
         ops = self._ops
         if ops is None or _live is not self:
             raise OpenSeesError(f"OpenSees.step(t = {t}): the specimen is not initialized")
         if not (h > 0.0 and math.isfinite(h)):
             raise ValueError(f"OpenSees.step: communication step h = {h} s must be positive and finite")
-        a = self._acc_next
-        if a != self._acc and self.excitation == "parameter":
-            ops.updateParameter(self.parameter_tag, a)  # the pattern's factor: -M r a applied
-            self._acc = a
-        elif a != self._acc:
-            if self._acc is not None:
-                ops.remove("loadPattern", self.pattern_tag)
-                ops.remove("timeSeries", self.series_tag)
-            ops.timeSeries("Constant", self.series_tag, "-factor", a)
-            ops.pattern("UniformExcitation", self.pattern_tag, self.dof, "-accel", self.series_tag)
-            self._acc = a
-        status = ops.analyze(self.substeps, h / self.substeps)
-        if status != 0:
-            raise OpenSeesError(
-                f"OpenSees.step: analyze({self.substeps}, {h / self.substeps:g}) failed (status {status}) in "
-                f"communication step n = {self._n}, t = {t:.6f} s -> {t + h:.6f} s, table acceleration "
-                f"{a:.6g} m/s2{self._new_messages()}")
+        a, m = self._acc_next, self.substeps
+        self._apply(a)
+        self._analyze(m, h / m, t, h, a)
         self._n += 1
         force = self._base_reaction()
         if not math.isfinite(force):
@@ -252,16 +281,40 @@ class OpenSees:
                                 f"t = {t + h:.6f} s{self._new_messages()}")
         self._force = force
 
+    def _apply(self, a):
+        """The excitation -M r a on the model (r: ones in dof)."""
+        if a == self._acc:
+            return
+        ops = self._ops
+        if self.excitation == "parameter":
+            ops.updateParameter(self.parameter_tag, a)  # the pattern's scale factor
+        else:
+            if self._acc is not None:
+                ops.remove("loadPattern", self.pattern_tag)
+                ops.remove("timeSeries", self.series_tag)
+            ops.timeSeries("Constant", self.series_tag, "-factor", a)
+            ops.pattern("UniformExcitation", self.pattern_tag, self.dof, "-accel", self.series_tag)
+        self._acc = a
+
+    def _analyze(self, k, dt, t, h, a):
+        status = self._ops.analyze(k, dt)
+        if status != 0:
+            raise OpenSeesError(
+                f"OpenSees.step: analyze({k}, {dt:g}) failed (status {status}) in communication step "
+                f"n = {self._n}, t = {t:.6f} s -> {t + h:.6f} s, table acceleration {a:.6g} m/s2"
+                f"{self._new_messages()}")
+
     # ---- analysis helpers --------------------------------------------------
     def modal_frequencies(self, n_modes, solver="-fullGenLapack"):
         """The first n_modes natural frequencies [Hz] of the fixed-base model (eigen)."""
         ops = self._ops
         if ops is None or _live is not self:
             raise OpenSeesError("OpenSees.modal_frequencies: the specimen is not initialized")
-        lam = ops.eigen(solver, int(n_modes))
-        if not lam or len(lam) < n_modes:
+        ghost = 1 if self.anchor else 0  # the ghost node: a free mass, one zero eigenvalue (the lowest)
+        lam = ops.eigen(solver, int(n_modes) + ghost)
+        if not lam or len(lam) < n_modes + ghost:
             raise OpenSeesError(f"OpenSees.modal_frequencies: eigen returned {lam}{self._new_messages()}")
-        return [math.sqrt(x) / (2.0 * math.pi) for x in lam[:n_modes]]
+        return [math.sqrt(max(x, 0.0)) / (2.0 * math.pi) for x in lam[ghost:n_modes + ghost]]
 
     def _base_reaction(self):
         ops = self._ops

@@ -11,11 +11,13 @@ Reported per step, median of --repeat runs:
   loop_us       the whole closed-loop step (plant + controller + specimen + master)
   specimen_us   the specimen alone, replaying the table motion recorded in the
                 closed loop (set_motion / set_acceleration / step, or the FMU's
-                fmi2SetReal / fmi2GetReal / fmi2DoStep through ctypes)
+                fmi2SetReal / fmi2GetReal / fmi2DoStep through ctypes); for
+                OpenSees also with anchor=False (no re-anchoring)
 
 and, from cProfile of the OpenSees specimen alone, the time per step inside
-each OpenSees call (analyze, reactions, nodeReaction, the excitation's
-remove/timeSeries/pattern, nodeDisp) and in the rest (Python).
+each OpenSees call (analyze; domainChange, nodeDisp/nodeVel and
+setNodeDisp/setNodeVel: the re-anchoring; updateParameter: the excitation;
+reactions, nodeReaction: the base force) and in the rest (Python).
 
     .venv/bin/python bench/opensees_cost.py [--duration 4] [--repeat 3]
 
@@ -104,7 +106,10 @@ def replay_fmu(path, start, out):
         s.free()
 
 
-PROFILED = ["analyze", "reactions", "nodeReaction", "remove", "timeSeries", "pattern", "nodeDisp"]
+# The OpenSees calls a step makes (remove / timeSeries / pattern only with excitation="recreate";
+# nodeVel, setNodeDisp, setNodeVel, domainChange: the re-anchoring).
+PROFILED = ["analyze", "domainChange", "updateParameter", "reactions", "nodeReaction", "nodeDisp", "nodeVel",
+            "setNodeDisp", "setNodeVel", "remove", "timeSeries", "pattern"]
 
 
 def profile(example, out, specimen_us):
@@ -122,7 +127,7 @@ def profile(example, out, specimen_us):
         m = re.search(r"[ .]([A-Za-z_]+)>$", name) if file == "~" else None  # C functions: <built-in ...>
         if m and m.group(1) in PROFILED:
             us[m.group(1)] = us.get(m.group(1), 0.0) + 1e6 * v[2] / n
-    us = dict(sorted(us.items(), key=lambda kv: -kv[1]))
+    us = dict(sorted(((k, v) for k, v in us.items() if v > 0.0), key=lambda kv: -kv[1]))
     us["Python (the rest)"] = max(0.0, specimen_us - sum(us.values()))
     return us
 
@@ -140,11 +145,14 @@ def main():
     result = {"duration_s": a.duration, "steps": n, "repeat": a.repeat, "examples": {}}
     for example in ex.EXAMPLES:
         start = fmu_start(example) or fmu_start("linear")
-        loop_os, loop_fmu, alone_os, alone_fmu = [], [], [], []
+        loop_os, loop_fmu, alone_os, alone_fmu, alone_free = [], [], [], [], []
         for _ in range(a.repeat):
             out = cosim.run_closed_loop(plant, ctrl, EXTERNAL, ctrl_start, n, specimen=ex.EXAMPLES[example]())
             loop_os.append(out["wall_s"] / n)
             alone_os.append(replay_python(ex.EXAMPLES[example](), out))
+            free = ex.EXAMPLES[example]()
+            free.anchor = False
+            alone_free.append(replay_python(free, out))
             f = cosim.run_closed_loop(plant, ctrl, EXTERNAL, ctrl_start, n, specimen_path=spec_fmu,
                                       specimen_start=start)
             loop_fmu.append(f["wall_s"] / n)
@@ -152,12 +160,14 @@ def main():
         us = lambda xs: 1e6 * statistics.median(xs)
         r = {"fmu_twin": fmu_start(example) is not None, "opensees_loop_us": us(loop_os),
              "fmu_loop_us": us(loop_fmu), "opensees_specimen_us": us(alone_os), "fmu_specimen_us": us(alone_fmu),
+             "opensees_specimen_no_anchor_us": us(alone_free),
              }
         r["specimen_us_by_call"] = profile(example, out, r["opensees_specimen_us"])
         r["specimen_ratio"] = r["opensees_specimen_us"] / r["fmu_specimen_us"]
         result["examples"][example] = r
         print(f"{example:13s} loop {r['opensees_loop_us']:7.1f} us (Specimen.fmu {r['fmu_loop_us']:5.2f} us); "
-              f"specimen alone {r['opensees_specimen_us']:7.1f} us (Specimen.fmu {r['fmu_specimen_us']:5.3f} us)")
+              f"specimen alone {r['opensees_specimen_us']:7.1f} us (Specimen.fmu {r['fmu_specimen_us']:5.3f} us; "
+              f"without anchoring {r['opensees_specimen_no_anchor_us']:.1f} us)")
         print("   specimen: " + ", ".join(f"{k} {v:.1f} us" for k, v in r["specimen_us_by_call"].items()))
     out = ROOT / "target" / "bench" / "opensees_cost.json"
     out.parent.mkdir(parents=True, exist_ok=True)

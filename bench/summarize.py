@@ -150,7 +150,9 @@ def opensees_rows(bench, before):
         twin = "Specimen.fmu" if x["fmu_twin"] else "Specimen.fmu's linear SDOF (no twin)"
         calls = x.get("specimen_us_by_call", {})
         top = ", ".join(f"{k} {v:.1f} µs" for k, v in list(calls.items())[:3])
-        lines.append(f"| OpenSees {name}: specimen alone (against {twin} {x['fmu_specimen_us']:.2f} µs; {top}) "
+        free = x.get("opensees_specimen_no_anchor_us")
+        free = f"; without re-anchoring {free:.1f} µs" if free else ""
+        lines.append(f"| OpenSees {name}: specimen alone (against {twin} {x['fmu_specimen_us']:.2f} µs; {top}{free}) "
                      f"| {x['opensees_specimen_us']:.1f} µs | |{pad}")
         lines.append(f"| OpenSees {name}: whole closed-loop step (against {x['fmu_loop_us']:.1f} µs) "
                      f"| {x['opensees_loop_us']:.1f} µs | |{pad}")

@@ -127,7 +127,7 @@ def profile(example, out, specimen_us):
         m = re.search(r"[ .]([A-Za-z_]+)>$", name) if file == "~" else None  # C functions: <built-in ...>
         if m and m.group(1) in PROFILED:
             us[m.group(1)] = us.get(m.group(1), 0.0) + 1e6 * v[2] / n
-    us = dict(sorted(((k, v) for k, v in us.items() if v > 0.0), key=lambda kv: -kv[1]))
+    us = dict(sorted(((k, v) for k, v in us.items() if v >= 0.05), key=lambda kv: -kv[1]))
     us["Python (the rest)"] = max(0.0, specimen_us - sum(us.values()))
     return us
 

@@ -263,3 +263,38 @@ def test_sweep_runs_an_opensees_specimen_serially_and_on_dask(tmp_path, plant_fm
     assert dask.loc[os_key, "pid"] != serial.loc[os_key, "pid"], "the Dask run ran in this process"
     d = abs(serial.loc[os_key, "rms_table_acceleration"] - serial.loc[lin_key, "rms_table_acceleration"])
     assert d / serial.loc[lin_key, "rms_table_acceleration"] < 2e-2
+
+
+def test_the_docs_example_runs(plant_fmu, controller_fmu):
+    """docs/opensees.md's "Bring your model" block, as written but 1 s long: a
+    yielding Steel01 storey of 1200 kg on the table loads it (peak force at
+    least the mass times a tenth of a g's worth of the signal's peak)."""
+    import pathlib
+    import re
+
+    root = pathlib.Path(__file__).resolve().parents[2]
+    text = (root / "docs" / "opensees.md").read_text()
+    code = re.search(r"## Bring your model\n\n```python\n(.*?)```", text, re.S).group(1)
+    assert "n_steps=50_000" in code
+    env = {}
+    cwd = pathlib.Path.cwd()
+    try:
+        import os
+
+        os.chdir(root)
+        exec(code.replace("n_steps=50_000", "n_steps=5_000"), env)
+    finally:
+        os.chdir(cwd)
+    out = env["out"]
+    assert np.all(np.isfinite(out["base_force"])) and np.all(np.isfinite(out["roof"]))
+    assert _peak(out["base_force"]) > 1200.0 * 0.1 * _peak(out["table_acceleration"])
+
+
+def test_sweep_cli_takes_a_specimen_factory(capsys, tmp_path):
+    from shaketable.sweep import main
+
+    fac = "shaketable.specimens.examples:bouc_wen_sdof_specimen"
+    assert main(["--freq", "3,6", "--mass-ratio", "0.1", "--dob", "on", "--duration", "7",
+                 "--specimen-factory", fac, "--out", str(tmp_path), "--dry-run"]) == 0
+    keys = capsys.readouterr().out.split()
+    assert len(keys) == 2 and all(f"/py:{fac}/" in k for k in keys), keys

@@ -214,6 +214,16 @@ def test_bad_specimens_are_refused_with_names():
     with pytest.raises(OpenSeesError, match="base node 1 is not fixed in dof 1"):
         unfixed.initialize()
     unfixed.free()
+
+    def two_supports(ops):
+        ex.sdof_model(ops)
+        ops.node(5, 0.0)
+        ops.fix(5, 1)
+
+    stray = OpenSees(two_supports, 0, 1)
+    with pytest.raises(OpenSeesError, match="node 5 is fixed in dof 1 but not a base node"):
+        stray.initialize()
+    stray.free()
     a, b = ex.linear_sdof_specimen(), ex.linear_sdof_specimen()
     a.initialize()
     try:

@@ -172,6 +172,11 @@ class OpenSees:
             if b not in fixed or self.dof not in ops.getFixedDOFs(b):
                 raise OpenSeesError(f"OpenSees.initialize: base node {b} is not fixed in dof {self.dof}: "
                                     f"the table drives it (ops.fix({b}, ...) in the build function)")
+        for t in sorted(fixed - set(self.base_nodes)):
+            if self.dof in ops.getFixedDOFs(t):
+                raise OpenSeesError(f"OpenSees.initialize: node {t} is fixed in dof {self.dof} but not a base node: "
+                                    f"it would move with the table without its force reaching it; add it to "
+                                    f"base_nodes {list(self.base_nodes)}")
         for node, d in self.record.values():
             if node not in tags:
                 raise OpenSeesError(f"OpenSees.initialize: record node {node} is not in the model")
@@ -180,9 +185,7 @@ class OpenSees:
             if self.ghost_tag in tags:
                 raise OpenSeesError(f"OpenSees.initialize: node {self.ghost_tag} (ghost_tag) is in your model: "
                                     f"pass another ghost_tag")
-            # Nodes that move with the floors: not base nodes, not fixed in dof.
-            self._free_nodes = [t for t in sorted(tags) if t not in self.base_nodes
-                                and not (t in fixed and self.dof in ops.getFixedDOFs(t))]
+            self._free_nodes = [t for t in sorted(tags) if t not in self.base_nodes]  # the nodes on the floors
             ndf = ops.getNDF()[0]
             ops.node(self.ghost_tag, *ops.nodeCoord(self.base_nodes[0]))
             ops.mass(self.ghost_tag, *[1.0 if i == self.dof else 0.0 for i in range(1, ndf + 1)])

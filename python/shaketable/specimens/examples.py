@@ -181,6 +181,8 @@ def main(argv=None):
     a = p.parse_args(argv)
     if not a.duration > 0:
         p.error(f"--duration {a.duration}: must be positive")
+    if a.substeps is not None and a.substeps < 1:
+        p.error(f"--substeps {a.substeps}: must be at least 1")
     kw = {} if a.substeps is None else {"substeps": a.substeps}
     spec = EXAMPLES[a.example](**kw)
     ctrl = {**PRESETS[a.preset], "dob_enabled": a.dob == "on", "reference_source": "builtin",

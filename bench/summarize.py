@@ -66,6 +66,19 @@ ROWS = [
     ("control/Controller::step/dob_on", "Controller::step, DOB on", None),
     ("control/Controller::step/dob_off", "Controller::step, DOB off", None),
     ("control/Controller::output", "Controller::output (feedthrough only)", None),
+    ("FMU states and variable steps (issue: states in microseconds, variable h at most 2x fixed)", None, None),
+    ("states/getFMUstate/plant/linear-6.6Hz+dob", "fmi2GetFMUstate, plant, 6.6 Hz specimen", 10_000),
+    ("states/setFMUstate/plant/linear-6.6Hz+dob", "fmi2SetFMUstate, plant, 6.6 Hz specimen", 10_000),
+    ("states/getFMUstate/controller/linear-6.6Hz+dob", "fmi2GetFMUstate, controller", 10_000),
+    ("states/setFMUstate/controller/linear-6.6Hz+dob", "fmi2SetFMUstate, controller", 10_000),
+    ("states/getFMUstate/plant/bouc-wen+dob", "fmi2GetFMUstate, plant, Bouc–Wen specimen", 10_000),
+    ("states/setFMUstate/plant/bouc-wen+dob", "fmi2SetFMUstate, plant, Bouc–Wen specimen", 10_000),
+    ("variable_step/fixed/linear-6.6Hz", "plant fmi2DoStep, h = 0.2 ms, 6.6 Hz specimen", None),
+    ("variable_step/random/linear-6.6Hz", "plant fmi2DoStep, h random in [0.1, 0.2] ms, 6.6 Hz specimen", "2x:variable_step/fixed/linear-6.6Hz"),
+    ("variable_step/fixed/external", "plant fmi2DoStep, h = 0.2 ms, external specimen", None),
+    ("variable_step/random/external", "plant fmi2DoStep, h random, external specimen", "2x:variable_step/fixed/external"),
+    ("variable_step/fixed/bouc-wen", "plant fmi2DoStep, h = 0.2 ms, Bouc–Wen specimen", None),
+    ("variable_step/random/bouc-wen", "plant fmi2DoStep, h random, Bouc–Wen specimen", "2x:variable_step/fixed/bouc-wen"),
     ("Initialization", None, None),
     ("signal/generate_40s", "built-in reference, 40 s at 5 kHz (signal::generate)", 50e6),
 ]
@@ -172,8 +185,17 @@ def main():
         e = est.get(key, {})
         if "new" not in e:
             continue
-        ok = "" if goal is None else (" ✓" if e["new"] <= goal else " ✗")
-        row = f"| {what} | {show(e['new'])}{ok} | {'≤ ' + show(goal) if goal else ''} |"
+        if isinstance(goal, str):
+            # "2x:<id>": at most twice that benchmark's median.
+            factor, ref = goal.split(":", 1)
+            ref_ns = est.get(ref, {}).get("new")
+            goal_ns = float(factor.rstrip("x")) * ref_ns if ref_ns else None
+            ratio = f" ({e['new'] / ref_ns:.2f}× fixed)" if ref_ns else ""
+            ok = "" if goal_ns is None else (" ✓" if e["new"] <= goal_ns else " ✗")
+            row = f"| {what} | {show(e['new'])}{ratio}{ok} | ≤ {factor} fixed |"
+        else:
+            ok = "" if goal is None else (" ✓" if e["new"] <= goal else " ✗")
+            row = f"| {what} | {show(e['new'])}{ok} | {'≤ ' + show(goal) if goal else ''} |"
         if before:
             row += f" {show(e.get('before'))} |"
         lines.append(row)
@@ -192,6 +214,12 @@ def main():
                     f"{x['noop_us_per_step']:.2f} µs/step; our FMUs {x['fmu_ns_per_step']:.0f} ns/step, quartiles "
                     f"{q[0]:.0f}–{q[1]:.0f}) | {share:.1f} %{ok} | ≤ 5 % |" + (" |" if before else "")
                 )
+    sizes = target / "bench" / "state_sizes.json"
+    if sizes.exists():
+        pad = " |" if before else ""
+        for name, n in json.loads(sizes.read_text()).items():
+            ok = " ✓" if n <= 16 * 1024 else " ✗"
+            lines.append(f"| serialized FMU state, {name} | {n:,} bytes{ok} | ≤ 16 kB |{pad}")
     lines += opensees_rows(target / "bench", before)
     paper = target / "bench" / "paper_seconds.txt"
     if paper.exists():

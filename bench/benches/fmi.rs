@@ -97,5 +97,54 @@ fn closed_loop(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group! { name = benches; config = config(); targets = plant_calls, controller_calls, closed_loop }
+/// fmi2GetFMUstate and fmi2SetFMUstate of each FMU, 1 s into the run, and
+/// the serialized sizes (written to target/bench/state_sizes.json).
+fn states(c: &mut Criterion) {
+    let mut g = c.benchmark_group("states");
+    let mut sizes = Vec::new();
+    for sc in [Scenario::new(Specimen::Linear6_6, true), Scenario::new(Specimen::BoucWen, true)] {
+        let mut lp = loop_at(&sc, ONE_SECOND);
+        for (which, fmu) in [(0, "plant"), (1, "controller")] {
+            g.bench_function(BenchmarkId::new(format!("getFMUstate/{fmu}"), sc.name()), |b| {
+                b.iter(|| lp.get_state(which))
+            });
+            g.bench_function(BenchmarkId::new(format!("setFMUstate/{fmu}"), sc.name()), |b| {
+                b.iter(|| lp.set_state(which))
+            });
+            sizes.push(format!("\"{fmu}/{}\": {}", sc.name(), lp.serialized_size(which).unwrap()));
+        }
+        lp.check().unwrap();
+    }
+    g.finish();
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/bench");
+    let _ = std::fs::create_dir_all(&dir);
+    std::fs::write(dir.join("state_sizes.json"), format!("{{{}}}\n", sizes.join(", "))).unwrap();
+}
+
+/// The plant's doStep with a fixed step and with steps drawn at random from
+/// [0.1, 0.2] ms (a variable-step master), same state, same input.
+fn variable_step(c: &mut Criterion) {
+    let mut g = c.benchmark_group("variable_step");
+    // A fixed sequence of 4096 steps, uniform in [1e-4, 2e-4] s (xorshift).
+    let mut x = 0x9E37_79B9_7F4A_7C15u64;
+    let hs: Vec<f64> = (0..4096)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            1e-4 * (1.0 + (x >> 11) as f64 / (1u64 << 53) as f64)
+        })
+        .collect();
+    for s in [Specimen::Linear6_6, Specimen::BoucWen, Specimen::External] {
+        let mut lp = loop_at(&Scenario::new(s, true), ONE_SECOND);
+        g.bench_function(BenchmarkId::new("fixed", s.name()), |b| {
+            b.iter_custom(|n| lp.time(n, ClosedLoop::plant_step))
+        });
+        g.bench_function(BenchmarkId::new("random", s.name()), |b| b.iter_custom(|n| lp.time_variable_steps(n, &hs)));
+        lp.check().unwrap();
+    }
+    g.finish();
+}
+
+criterion_group! { name = benches; config = config(); targets = plant_calls, controller_calls, closed_loop, states, variable_step }
 criterion_main!(benches);

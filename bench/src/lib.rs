@@ -296,6 +296,11 @@ impl ClosedLoop {
             ok(&format!("{what}.fmi2EnterInitializationMode"), fmu.enterInitializationMode())?;
             ok(&format!("{what}.fmi2ExitInitializationMode"), fmu.exitInitializationMode())?;
         }
+        if sc.specimen == Specimen::External {
+            // A held force, set as a master connecting a specimen would (an
+            // unconnected external force is warned of).
+            set(&p, plant, "specimen_force_external", Value::Real(0.0))?;
+        }
         let vrs = |u: &Unpacked, names: &[&str]| -> Vec<u32> { names.iter().map(|n| u.vr(n)).collect() };
         let mut lp = ClosedLoop {
             p_out: vrs(plant, &PLANT_TO_CONTROLLER).try_into().unwrap(),
@@ -433,6 +438,52 @@ impl ClosedLoop {
         self.status |= self.plant.setFMUstate(self.saved[0]) as i32;
         self.status |= self.controller.setFMUstate(self.saved[1]) as i32;
         self.n = self.saved_n;
+    }
+
+    /// fmi2GetFMUstate of instance `which` (0 plant, 1 controller) into its saved handle.
+    #[inline]
+    pub fn get_state(&mut self, which: usize) {
+        let fmu = if which == 0 { &self.plant } else { &self.controller };
+        self.status |= fmu.getFMUstate(&mut self.saved[which]) as i32;
+    }
+
+    /// fmi2SetFMUstate of instance `which` from its saved handle.
+    #[inline]
+    pub fn set_state(&mut self, which: usize) {
+        let fmu = if which == 0 { &self.plant } else { &self.controller };
+        self.status |= fmu.setFMUstate(self.saved[which]) as i32;
+    }
+
+    /// The serialized size of instance `which`'s saved state, in bytes.
+    pub fn serialized_size(&self, which: usize) -> Result<usize, String> {
+        let fmu = if which == 0 { &self.plant } else { &self.controller };
+        let mut n = 0;
+        ok("fmi2SerializedFMUstateSize", fmu.serializedFMUstateSize(self.saved[which], &mut n))?;
+        Ok(n)
+    }
+
+    /// The plant's doStep alone, `iters` steps whose sizes cycle through `hs`
+    /// (a variable-step master), from the saved state, rewound every 30 s of
+    /// simulated time; returns the time spent stepping.
+    pub fn time_variable_steps(&mut self, iters: u64, hs: &[f64]) -> std::time::Duration {
+        self.rewind();
+        let t0 = self.saved_n as f64 * H;
+        let (mut t, mut spent, mut k) = (t0, std::time::Duration::ZERO, 0usize);
+        let mut left = iters;
+        while left > 0 {
+            let began = std::time::Instant::now();
+            while left > 0 && t - t0 < 30.0 {
+                let h = hs[k % hs.len()];
+                self.status |= self.plant.doStep(t, h, 0) as i32;
+                t += h;
+                k += 1;
+                left -= 1;
+            }
+            spent += began.elapsed();
+            self.rewind();
+            t = t0;
+        }
+        spent
     }
 
     /// Runs the closed loop to step `n` (within the window) and saves the state there.

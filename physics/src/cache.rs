@@ -157,6 +157,7 @@ pub(crate) struct Cache {
     canonical: Lru<Canonical>,
     exact: Lru<Discretisation>,
     balanced: Option<Balanced>,
+    varying: crate::varying::Varying,
 }
 
 impl Cache {
@@ -166,6 +167,19 @@ impl Cache {
         let hc = canonical(h);
         let i = self.canonical.slot(hc, || Canonical::new(m, hc));
         (self.canonical.get(i), h - hc)
+    }
+
+    /// The state after a step `h` that differs from the last one (see
+    /// [`crate::varying`]), with command `v` and extra force `f` held.
+    pub fn varying_step(&mut self, m: &LinearModel, h: f64, x: &Vec9, v: f64, f: f64) -> Vec9 {
+        let norm1 = self.balanced.get_or_insert_with(|| Balanced::new(m)).norm1();
+        match self.varying.step(m, norm1, h, x, v, f) {
+            Some(x1) => x1,
+            None => {
+                let d = self.exact(m, h);
+                mat_vec(&d.phi, x) + d.g_v * v + d.g_f * f
+            }
+        }
     }
 
     /// The discretisation for `h` itself (the canonical one, extended).

@@ -81,6 +81,7 @@ mod report;
 mod sensor;
 mod specimen;
 mod taylor;
+mod varying;
 
 pub use bouc_wen::{BoucWen, BoucWenSpring, BOUC_WEN_DEFAULT};
 pub use building::{

@@ -64,6 +64,10 @@ pub struct Plant {
     /// Internal state of a Bouc–Wen or energy-degrading specimen.
     #[serde(default)]
     element: ElementState,
+    /// The last internal sub-step: a sub-step of another length takes the
+    /// path for varying steps (`varying.rs`) instead of a new exponential.
+    /// State, so that a restored plant takes the same path, bit for bit.
+    last_step: Option<f64>,
     #[serde(skip)]
     model: Option<LinearModel>,
     #[serde(skip)]
@@ -89,6 +93,7 @@ impl Plant {
             beyond_stroke: false,
             max_step: DEFAULT_MAX_INTERNAL_STEP,
             element: ElementState::default(),
+            last_step: None,
             model: Some(model),
             cache: Cache::default(),
         })
@@ -100,6 +105,7 @@ impl Plant {
         self.time = t0;
         self.beyond_stroke = false;
         self.element = ElementState::default();
+        self.last_step = None;
     }
 
     /// The configuration.
@@ -346,6 +352,8 @@ impl Plant {
         let model = self.model.get_or_insert_with(|| LinearModel::new(&self.cfg.params, &self.cfg.specimen));
         let stroke = self.cfg.limits.stroke_max;
         let law = self.cfg.specimen.law();
+        let varying = self.last_step.is_some_and(|last| last != hs);
+        self.last_step = Some(hs);
         for i in 0..n {
             let ta = a + i as f64 * hs;
             match (&law, &self.cfg.specimen) {
@@ -368,10 +376,12 @@ impl Plant {
                     let (c, dh) = self.cache.canonical(model, hs);
                     degrading_substep(model, &c.d, dh, s, &mut self.x, ta, v);
                 }
+                (None, Specimen::External) if varying => self.x = self.cache.varying_step(model, hs, &self.x, v, f),
                 (None, Specimen::External) => {
                     let d = self.cache.exact(model, hs);
                     self.x = mat_vec(&d.phi, &self.x) + d.g_v * v + d.g_f * f;
                 }
+                (None, _) if varying => self.x = self.cache.varying_step(model, hs, &self.x, v, 0.0),
                 (None, _) => {
                     let d = self.cache.exact(model, hs);
                     self.x = mat_vec(&d.phi, &self.x) + d.g_v * v;

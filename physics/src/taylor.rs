@@ -57,6 +57,11 @@ impl Balanced {
         Balanced { b, d, b_v: m.b_v.component_div(&d), b_f: m.b_f.component_div(&d), norm1 }
     }
 
+    /// ‖B‖₁, a bound of A's spectral radius.
+    pub fn norm1(&self) -> f64 {
+        self.norm1
+    }
+
     /// Number of series terms after the first for a piece of length `len`, or
     /// `None` when ‖B‖₁ len > 1 (or not finite).
     fn terms(&self, len: f64) -> Option<usize> {

@@ -8,7 +8,8 @@
 //! ```
 //!
 //! Arguments: specimen (as `closed_loop`), seconds of the test to run
-//! (default 40) and passes (default 1). The valve commands are those of a
+//! (default 40), passes (default 1) and `random` for steps drawn from [0.1, 0.2] ms
+//! (a variable-step master). The valve commands are those of a
 //! recorded closed loop ([`bench::record`], DOB on), so every step sees what
 //! it sees in a real run. Prints the wall time per step of the fastest pass.
 
@@ -17,21 +18,44 @@ use std::time::{Duration, Instant};
 use table_physics::Plant;
 
 #[inline(never)]
-fn steps(p: &mut Plant, commands: &[f64]) -> f64 {
+fn steps(p: &mut Plant, commands: &[f64], hs: Option<&[f64]>) -> f64 {
     p.reset(0.0);
-    let mut sum = 0.0;
+    let (mut sum, mut t) = (0.0, 0.0);
     for (k, &v) in commands.iter().enumerate() {
-        sum += p.step(k as f64 * H, H, v, 0.0).valve_command_applied;
+        let h = hs.map_or(H, |hs| hs[k % hs.len()]);
+        sum += p.step(t, h, v, 0.0).valve_command_applied;
+        t = match hs {
+            None => (k + 1) as f64 * H,
+            Some(_) => t + h,
+        };
     }
     sum
 }
 
+/// 4096 step sizes uniform in [0.1, 0.2] ms (xorshift), as a variable-step master's.
+fn random_steps() -> Vec<f64> {
+    let mut x = 0x9E37_79B9_7F4A_7C15u64;
+    (0..4096)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            1e-4 * (1.0 + (x >> 11) as f64 / (1u64 << 53) as f64)
+        })
+        .collect()
+}
+
 fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let usage = || "usage: plant_loop SPECIMEN [SECONDS] [PASSES]".to_string();
+    let usage = || "usage: plant_loop SPECIMEN [SECONDS] [PASSES] [random]".to_string();
     let specimen = args.first().and_then(|s| Specimen::from_name(s)).ok_or_else(usage)?;
     let seconds: f64 = args.get(1).map_or(Ok(40.0), |s| s.parse().map_err(|_| usage()))?;
     let passes: usize = args.get(2).map_or(Ok(1), |s| s.parse().map_err(|_| usage()))?;
+    let hs = match args.get(3).map(String::as_str) {
+        None => None,
+        Some("random") => Some(random_steps()),
+        Some(_) => return Err(usage()),
+    };
     let rec = record(specimen, true);
     let n = ((seconds / H) as usize).min(rec.commands.len());
     let mut p = plant(specimen);
@@ -39,7 +63,7 @@ fn main() -> Result<(), String> {
     let mut check = 0.0;
     for _ in 0..passes.max(1) {
         let began = Instant::now();
-        check = std::hint::black_box(steps(&mut p, &rec.commands[..n]));
+        check = std::hint::black_box(steps(&mut p, &rec.commands[..n], hs.as_deref()));
         best = best.min(began.elapsed());
     }
     println!(

@@ -52,7 +52,7 @@ PLANT_TO_CTRL = ["piston_displacement", "table_acceleration_sensor", "cylinder_p
 CTRL_IN = ["piston_displacement", "table_acceleration", "cylinder_pressure"]
 PLANT_REC = PLANT_TO_CTRL + ["table_acceleration", "specimen_force", "table_displacement"]
 CTRL_REC = ["valve_command", "disturbance_estimate", "acceleration_reference_used", "dob_command", "displacement_reference"]
-# The 6.6 Hz specimen of Table 1 (SPEC section 1 reading), DOB on (default).
+# The 6.6 Hz specimen of Table 1 (docs/paper-reading.md reading), DOB on (default).
 PLANT_START = {"specimen_model": 2, "M_b": 590.0, "K_b": 1.0e6, "C_b": 48.71}
 
 

@@ -49,7 +49,7 @@ pub enum Specimen {
     /// Table 1 specimen 3 (13.2 Hz).
     Linear13_2,
     /// 6.55 Hz → 3.86 Hz. The drift covers 0.5-39.5 s, nearly the whole
-    /// 40 s window (SPEC §5 has 8-32 s), so almost every step pays for it.
+    /// 40 s window (docs/scenarios.md has 8-32 s), so almost every step pays for it.
     Degrading,
     /// Hysteretic Bouc–Wen specimen (6.6 Hz elastic stiffness, the FMU's default law).
     BoucWen,
@@ -490,7 +490,7 @@ impl Drop for ClosedLoop {
     }
 }
 
-/// Plant outputs compared by [`trace`]: the ones of SPEC §6 and `valve_flow`
+/// Plant outputs compared by [`trace`]: the ones of docs/interface.md and `valve_flow`
 /// (a fixed list, so that builds with more outputs still compare).
 pub const TRACED_PLANT: [&str; 10] = [
     "table_displacement",

@@ -1,5 +1,5 @@
 //! The model descriptions inside the packaged FMUs, checked by the fmi-rs
-//! crate's FMI 2.0 validation, and against the contract of SPEC.md §6.
+//! crate's FMI 2.0 validation, and against the contract of docs/interface.md.
 //! (fmpy's validate_fmu, fmu-manipulation-toolbox's `fmutool -check` and the
 //! XSD validation run in tests/python/test_conformance.py.)
 
@@ -38,8 +38,8 @@ fn names(fmu: &Fmu, c: Causality) -> Vec<String> {
     fmu.variables().filter(|v| v.causality == c).map(|v| v.name.clone()).collect()
 }
 
-/// SPEC.md §6: "Names, units, causalities and enumeration item names above
-/// are fixed." Every variable the contract names exists with its causality and
+/// docs/interface.md: names, units, causalities and enumeration item names
+/// are fixed. Every variable the contract names exists with its causality and
 /// unit, and the enumerations have exactly the items it lists.
 #[test]
 fn spec_section_6_contract() {
@@ -145,7 +145,7 @@ fn spec_section_6_contract() {
     assert_eq!(
         items(p, "specimen_model"),
         ["none", "linear", "degrading", "bouc_wen", "external"],
-        "SPEC.md §6 fixes the items of specimen_model"
+        "docs/interface.md fixes the items of specimen_model"
     );
     // Every variable carries a description.
     for fmu in [p, c] {

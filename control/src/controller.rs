@@ -6,7 +6,7 @@
 //! V_e = E − K_pr F_pr P_m  [+ G_L N/A_a · G_B D̂ when the DOB is enabled]        (eqs. 9, 18–19)
 //! ```
 //!
-//! Timing follows `SPEC.md` §3: at sample k the controller reads the inputs and
+//! Timing follows docs/model.md#timing-and-discretisation: at sample k the controller reads the inputs and
 //! its output V_e(k) already depends on them (direct feedthrough).
 //! [`Controller::output`] computes sample k from the stored state and the
 //! inputs without changing anything, so a master may call it any number of

@@ -1,4 +1,4 @@
-//! Disturbance observer (paper section 3, eqs. 17–19, with `SPEC.md`'s readings).
+//! Disturbance observer (paper section 3, eqs. 17–19, read as docs/paper-reading.md says).
 //!
 //! ```text
 //! D̂      = A_a P_m − (M_a + M_t) Y_ta − C_af ∫Y_ta                (eq. 17, g_pm = M_a s² + C_af s)
@@ -7,7 +7,7 @@
 //! N(s)   = g_sv g_k + g_pr
 //!        = (s² + 2ζ_sv ω_sv s + ω_sv²)(K_a s + C_al)/(K_sv ω_sv²) + K_pr F_pr   (eq. 18)
 //! disturbance_estimate = G_B · D̂                   [N]
-//! dob_command          = G_L · N(s)/A_a · G_B · D̂  [V]   added to V_e (SPEC.md §1: + sign)
+//! dob_command          = G_L · N(s)/A_a · G_B · D̂  [V]   added to V_e (docs/paper-reading.md#dob-sign: + sign)
 //! ```
 //!
 //! The `1/s` of the friction term is never integrated on its own (that would
@@ -18,7 +18,7 @@
 //! band-pass. `G_L·N/A_a` is one proper third-order section
 //! (numerator degree 3 over `(s+ω_l)³`). All sections are Tustin; a ZOH
 //! discretisation of the s³-rising `G_L·N/A_a` would be >10 % wrong at 1 Hz
-//! (`SPEC.md` §3).
+//! (docs/model.md#timing-and-discretisation).
 //!
 //! The filters always run, whether or not the DOB is switched in: the gate is
 //! applied by [`crate::Controller`] to the output only, so switching never

@@ -1,6 +1,6 @@
 //! Integral compensation (paper Fig. 3, eq. 8): acceleration reference → displacement reference R.
 //!
-//! Read as in `SPEC.md` §1, Fig. 3 is a two-integrator filter driven by
+//! Read as in docs/paper-reading.md#compensator-filter, Fig. 3 is a two-integrator filter driven by
 //! `R_s = a_ref/(K1 K2)`:
 //!
 //! ```text

@@ -3,7 +3,7 @@
 //! The digital controller of an electro-hydraulic shaking table with a
 //! disturbance observer, after Iwasaki et al., "Disturbance observer-based
 //! practical control of shaking tables with nonlinear specimen", IFAC 2005,
-//! read as `SPEC.md` corrects the OCR'd paper. This crate knows nothing of
+//! read as docs/paper-reading.md corrects the OCR'd paper. This crate knows nothing of
 //! FMI; the `fmu-controller` crate wraps it.
 //!
 //! ## Control law (continuous design, Tustin at T_s = 0.2 ms)
@@ -19,7 +19,7 @@
 //! ```
 //!
 //! The `+` sign of the DOB term, K_ad = 160 V/m, the single denominator d(s)
-//! and g_pm = M_a s² + C_af s are `SPEC.md` §1's readings. The two parameter
+//! and g_pm = M_a s² + C_af s are docs/paper-reading.md#g_pm readings. The two parameter
 //! presets (`paper`, `tuned` = default) are [`Preset`].
 //!
 //! ## Modules
@@ -30,7 +30,7 @@
 //! - [`feedforward`]: the integral compensator (R, R_a, R_v, R_d).
 //! - [`dob`]: the disturbance observer.
 //! - [`controller`]: [`Controller`] with `output` (pure) / `advance`.
-//! - [`signal`]: the built-in random-phase multisine of `SPEC.md` §4.
+//! - [`signal`]: the built-in random-phase multisine of docs/test-signal.md.
 //! - [`fft`]: the deterministic DFT behind it; [`complex`]: its number type.
 //!
 //! ## Example

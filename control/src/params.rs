@@ -1,9 +1,9 @@
 //! Controller parameters (paper Table 2, DOB section 3), presets and validation.
 //!
-//! Readings of the OCR'd paper follow `SPEC.md` §1: K_ad = 160 V/m (printed
+//! Readings of the OCR'd paper follow docs/paper-reading.md#k_ad: K_ad = 160 V/m (printed
 //! 1.60e-2), one filter denominator `d(s) = s² + K1 C s + K1 K2 B`, `A_I` and
 //! `V_I` applied once each, `R_s = a_ref/(K1 K2)`, and `g_pm = M_a s² + C_af s`.
-//! The two presets of `SPEC.md` §2 differ only in `A_I`, `V_I` and `B`.
+//! The two presets of docs/presets.md differ only in `A_I`, `V_I` and `B`.
 //!
 //! Validation messages name each parameter by its FMU variable name
 //! (`K_ad`, …, `Ts`, `omega_l`, …, `dob_A_a`, …) and quote its value, e.g.
@@ -12,7 +12,7 @@
 use core::f64::consts::PI;
 use serde::{Deserialize, Serialize};
 
-/// The two feedforward-gain presets of `SPEC.md` §2.
+/// The two feedforward-gain presets of docs/presets.md.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
@@ -103,12 +103,12 @@ impl Default for DobParams {
     }
 }
 
-/// All controller parameters: Table 2 (with `SPEC.md`'s readings) and the DOB.
+/// All controller parameters: Table 2 (read as docs/paper-reading.md says) and the DOB.
 ///
 /// `Default` is the `tuned` preset; [`ControllerParams::from_preset`] gives either.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ControllerParams {
-    /// Displacement voltage gain `K_ad` \[V/m\] (read as 160, `SPEC.md` §1). FMU: `K_ad`.
+    /// Displacement voltage gain `K_ad` \[V/m\] (read as 160, docs/paper-reading.md#k_ad). FMU: `K_ad`.
     pub k_ad: f64,
     /// Acceleration voltage gain `K_ta` \[V·s²/m\]. FMU: `K_ta`.
     pub k_ta: f64,

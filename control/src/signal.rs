@@ -1,4 +1,4 @@
-//! The built-in reference signal (`SPEC.md` §4, paper Fig. 4): a random-phase multisine.
+//! The built-in reference signal (docs/test-signal.md, paper Fig. 4): a random-phase multisine.
 //!
 //! ```text
 //! N = round(duration/Ts) samples, sample k at t = k·Ts, period T_p = N·Ts
@@ -12,7 +12,7 @@
 //! `½(1 − cos(π (T_p − t)/ramp))` at the end. The ramps bring the signal to
 //! exactly 0 at t = 0 and t = T_p, so the reference is continuous when it is
 //! 0 after the record (see [`sample_or_zero`]). The RMS is that of the
-//! unramped record, as `SPEC.md` orders it.
+//! unramped record, as docs/test-signal.md orders it.
 //!
 //! Using `T_p = N·Ts` (equal to `duration` when it is a multiple of Ts) makes
 //! the record exactly periodic before the ramps, so the synthesis by one

@@ -17,7 +17,7 @@ fn presets() {
     }
     assert_eq!(Preset::from_name("Paper"), None);
     let p = ControllerParams::default();
-    assert_eq!(p.k_ad, 160.0); // SPEC.md §1 reading of the printed 1.60e-2
+    assert_eq!(p.k_ad, 160.0); // docs/paper-reading.md#k_ad reading of the printed 1.60e-2
     assert_eq!(p.dob.omega_l, 2.0 * PI * 250.0);
     assert_eq!(serde_json::to_string(&Preset::Paper).unwrap(), "\"paper\"");
 }

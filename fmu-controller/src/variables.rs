@@ -1,6 +1,6 @@
 //! The variable table of DobController.fmu: the one place its interface is declared.
 //!
-//! Start values are the `tuned` preset (SPEC.md 2); a test checks them against
+//! Start values are the `tuned` preset (docs/presets.md); a test checks them against
 //! `dob_control::ControllerParams::from_preset(Preset::Tuned)`.
 
 use fmi2_shell::model_description::{
@@ -86,7 +86,7 @@ pub static ENUMERATIONS: &[EnumType] = &[EnumType {
         EnumItem {
             name: "builtin",
             value: SOURCE_BUILTIN,
-            description: "The paper's Fig. 4 test signal (SPEC.md 4), generated at initialization from the reference_* parameters",
+            description: "The paper's Fig. 4 test signal (docs/test-signal.md), generated at initialization from the reference_* parameters",
         },
     ],
 }];
@@ -98,29 +98,29 @@ pub static VARIABLES: &[Variable] = &[
     input(TABLE_ACCELERATION, "table_acceleration", "m/s2", "Y_ta: measured table acceleration, eqs (10) and (17)"),
     input(CYLINDER_PRESSURE, "cylinder_pressure", "Pa", "P_m: measured cylinder pressure, eqs (9) and (17)"),
     output(VALVE_COMMAND, "valve_command", "V",
-        "V_e = E - K_pr F_pr P_m + dob_command: the command to the servo amplifier, eq (9) with the DOB (SPEC.md 1)"),
+        "V_e = E - K_pr F_pr P_m + dob_command: the command to the servo amplifier, eq (9) with the DOB (docs/paper-reading.md)"),
     output(DISPLACEMENT_REFERENCE, "displacement_reference", "m", "R = A_I R_a + V_I R_v + R_d: displacement reference, eq (8)"),
     output(DISTURBANCE_ESTIMATE, "disturbance_estimate", "N",
         "G_B D_hat: band-passed estimate of the reaction force, eqs (17) and (19)"),
     output(DOB_COMMAND, "dob_command", "V",
-        "G_L N(s)/A_a G_B D_hat: the DOB's term in V_e, eqs (18)-(19) as SPEC.md 1 reads them; 0 when dob_enabled = false"),
+        "G_L N(s)/A_a G_B D_hat: the DOB's term in V_e, eqs (18)-(19) as docs/paper-reading.md reads them; 0 when dob_enabled = false"),
     output(ACCELERATION_REFERENCE_USED, "acceleration_reference_used", "m/s2",
         "a_ref as used at this sample: the input or the built-in signal"),
     output(FEEDBACK_COMMAND, "feedback_command", "V", "E - K_pr F_pr P_m: the state-feedback part of V_e, eqs (9)-(10)"),
-    param(K_AD, "K_ad", "V/m", 160.0, "K_ad: displacement conversion gain, eq (10); Table 2 printed 1.60e-2, read as 1.60e2 (SPEC.md 1)"),
+    param(K_AD, "K_ad", "V/m", 160.0, "K_ad: displacement conversion gain, eq (10); Table 2 printed 1.60e-2, read as 1.60e2 (docs/paper-reading.md#k_ad)"),
     param(K_TA, "K_ta", "V.s2/m", 0.816, "K_ta: acceleration conversion gain, eq (10); Table 2"),
     param(K_PR, "K_pr", "V/Pa", 4.08e-7, "K_pr: pressure conversion gain, eq (9); Table 2"),
     param(F_P, "F_p", "", 4.0, "F_p: proportional gain, eq (10); Table 2"),
-    param(F_TV, "F_tv", "", -0.1, "F_tv: table-velocity feedback gain, eq (10); Table 2 (sign as printed, SPEC.md 1)"),
+    param(F_TV, "F_tv", "", -0.1, "F_tv: table-velocity feedback gain, eq (10); Table 2 (sign as printed, docs/paper-reading.md#feedback-signs)"),
     param(F_TA, "F_ta", "", 0.035, "F_ta: table-acceleration feedback gain, eq (10); Table 2"),
     param(F_PR, "F_pr", "", 0.09, "F_pr: pressure feedback gain, eq (9); Table 2"),
     param(TAU_INT, "tau_int", "s", 3.18e-2, "tau_int: time constant of the velocity integrator K_ta/(1 + tau_int s), eq (10); Table 2"),
     param(K1, "K1", "", 20.0, "K_1: velocity coefficient of the integral compensation, Fig. 3; Table 2"),
     param(K2, "K2", "", 10.0, "K_2: displacement coefficient of the integral compensation, Fig. 3; Table 2"),
-    param(C, "C", "", 0.12, "C: damping coefficient of the compensator, d(s) = s^2 + K1 C s + K1 K2 B (SPEC.md 1); Table 2"),
-    param(B, "B", "", 0.025, "B: stiffness coefficient of the compensator; tuned preset 0.025 (paper preset and Table 2: 0.25), SPEC.md 2"),
-    param(A_I, "A_I", "", 0.0369, "A_I: acceleration gain of eq (8); tuned preset 0.0369 (paper preset and Table 2: 0.008), SPEC.md 2"),
-    param(V_I, "V_I", "", 0.177, "V_I: velocity gain of eq (8); tuned preset 0.177 (paper preset and Table 2: 0.12), SPEC.md 2"),
+    param(C, "C", "", 0.12, "C: damping coefficient of the compensator, d(s) = s^2 + K1 C s + K1 K2 B (docs/paper-reading.md#compensator-filter); Table 2"),
+    param(B, "B", "", 0.025, "B: stiffness coefficient of the compensator; tuned preset 0.025 (paper preset and Table 2: 0.25), docs/presets.md"),
+    param(A_I, "A_I", "", 0.0369, "A_I: acceleration gain of eq (8); tuned preset 0.0369 (paper preset and Table 2: 0.008), docs/presets.md"),
+    param(V_I, "V_I", "", 0.177, "V_I: velocity gain of eq (8); tuned preset 0.177 (paper preset and Table 2: 0.12), docs/presets.md"),
     param(TS, "Ts", "s", 2e-4, "T_s: sample period of the digital controller; Table 2"),
     Variable {
         vr: DOB_ENABLED,
@@ -138,7 +138,7 @@ pub static VARIABLES: &[Variable] = &[
     param(DOB_A_A, "dob_A_a", "m2", 6.18e-3, "Nominal A_a (g_a) of the DOB's model, eqs (17)-(18); Table 1"),
     param(DOB_M_A, "dob_M_a", "kg", 1.90e2, "Nominal M_a of g_pm = M_a s^2 + C_af s, eq (17); Table 1"),
     param(DOB_M_T, "dob_M_t", "kg", 2.70e3, "Nominal M_t of g_tm = M_t s^2, eq (17); Table 1"),
-    param(DOB_C_AF, "dob_C_af", "N.s/m", 3.91e3, "Nominal C_af of g_pm, eq (17) as SPEC.md 1 reads Table 3; Table 1"),
+    param(DOB_C_AF, "dob_C_af", "N.s/m", 3.91e3, "Nominal C_af of g_pm, eq (17) as docs/paper-reading.md#g_pm reads Table 3; Table 1"),
     param(DOB_K_SV, "dob_K_sv", "m3/(s.V)", 4.01e-4, "Nominal K_sv of g_sv, eq (18); Table 1"),
     param(DOB_OMEGA_SV, "dob_omega_sv", "rad/s", 3.43e2, "Nominal w_sv of g_sv, eq (18); Table 1"),
     param(DOB_ZETA_SV, "dob_zeta_sv", "", 1.42, "Nominal zeta of g_sv, eq (18); Table 1"),
@@ -151,7 +151,7 @@ pub static VARIABLES: &[Variable] = &[
         causality: Parameter,
         variability: Fixed,
         initial: None,
-        description: "external: the input acceleration_reference; builtin: the Fig. 4 test signal of SPEC.md 4",
+        description: "external: the input acceleration_reference; builtin: the Fig. 4 test signal of docs/test-signal.md",
         depends_on: None,
     },
     Variable {
@@ -164,13 +164,13 @@ pub static VARIABLES: &[Variable] = &[
         description: "Built-in signal: seed of the random phases (ChaCha20); the same seed gives the same signal on every machine",
         depends_on: None,
     },
-    param(REFERENCE_RMS, "reference_rms", "m/s2", 1.0, "Built-in signal: RMS before the ramps (SPEC.md 4: 1.0 m/s2)"),
-    param(REFERENCE_DURATION, "reference_duration", "s", 40.0, "Built-in signal: duration; the reference is 0 afterwards (SPEC.md 4: 40 s)"),
-    param(REFERENCE_F_LOW, "reference_f_low", "Hz", 0.5, "Built-in signal: lowest frequency; PSD rises as (f/f1)^2 above it (SPEC.md 4)"),
-    param(REFERENCE_F1, "reference_f1", "Hz", 2.0, "Built-in signal: start of the flat part of the PSD (SPEC.md 4)"),
-    param(REFERENCE_F2, "reference_f2", "Hz", 15.0, "Built-in signal: end of the flat part; PSD falls as (f2/f)^8 above it (SPEC.md 4)"),
-    param(REFERENCE_F_HIGH, "reference_f_high", "Hz", 20.0, "Built-in signal: highest frequency (SPEC.md 4)"),
-    param(REFERENCE_RAMP, "reference_ramp", "s", 2.0, "Built-in signal: length of the raised-cosine ramps at both ends (SPEC.md 4)"),
+    param(REFERENCE_RMS, "reference_rms", "m/s2", 1.0, "Built-in signal: RMS before the ramps (docs/test-signal.md: 1.0 m/s2)"),
+    param(REFERENCE_DURATION, "reference_duration", "s", 40.0, "Built-in signal: duration; the reference is 0 afterwards (docs/test-signal.md: 40 s)"),
+    param(REFERENCE_F_LOW, "reference_f_low", "Hz", 0.5, "Built-in signal: lowest frequency; PSD rises as (f/f1)^2 above it (docs/test-signal.md)"),
+    param(REFERENCE_F1, "reference_f1", "Hz", 2.0, "Built-in signal: start of the flat part of the PSD (docs/test-signal.md)"),
+    param(REFERENCE_F2, "reference_f2", "Hz", 15.0, "Built-in signal: end of the flat part; PSD falls as (f2/f)^8 above it (docs/test-signal.md)"),
+    param(REFERENCE_F_HIGH, "reference_f_high", "Hz", 20.0, "Built-in signal: highest frequency (docs/test-signal.md)"),
+    param(REFERENCE_RAMP, "reference_ramp", "s", 2.0, "Built-in signal: length of the raised-cosine ramps at both ends (docs/test-signal.md)"),
 ];
 
 pub static INFO: ModelInfo = ModelInfo {

@@ -10,7 +10,7 @@ fn start_values_are_the_tuned_preset() {
     let v = Values::from_start(&INFO);
     assert_eq!(fmu_controller::params(&v), ControllerParams::from_preset(Preset::Tuned));
     let (a_i, v_i, b) = Preset::Tuned.feedforward_gains();
-    assert_eq!((a_i, v_i, b), (0.0369, 0.177, 0.025), "SPEC.md 2");
+    assert_eq!((a_i, v_i, b), (0.0369, 0.177, 0.025), "docs/presets.md");
 }
 
 #[test]

@@ -40,7 +40,7 @@ fn bouc_wen_and_energy_degrading_map_onto_the_physics() {
         fmu_plant::config(&v).unwrap().specimen,
         Specimen::BoucWen { m_b: s.m_b, k_b: s.k_b, c_b: s.c_b, law: BOUC_WEN_DEFAULT }
     );
-    // degrading stays time-based by default (the SPEC 5 scenario) ...
+    // degrading stays time-based by default (the docs/scenarios.md#the-degrading-specimen scenario) ...
     let mut v = Values::from_start(&INFO);
     v.integer[SPECIMEN_MODEL as usize] = SPECIMEN_DEGRADING;
     assert!(matches!(fmu_plant::config(&v).unwrap().specimen, Specimen::Degrading { .. }));

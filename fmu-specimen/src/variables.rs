@@ -149,7 +149,7 @@ macro_rules! table {
                 param(MASS + $k, concat!("m_", $s), "kg", STOREY_6_6HZ.mass,
                     concat!("m_", $s, ": mass of floor ", $s, " (on top of storey ", $s, "); default M_b of Table 1")),
                 param(STIFFNESS + $k, concat!("k_", $s), "N/m", STOREY_6_6HZ.stiffness,
-                    concat!("k_", $s, ": stiffness of storey ", $s, " (initial, for bouc_wen); default K_b2 of Table 1 read as 1.00e6 (SPEC.md 1)")),
+                    concat!("k_", $s, ": stiffness of storey ", $s, " (initial, for bouc_wen); default K_b2 of Table 1 read as 1.00e6 (docs/paper-reading.md#k_b)")),
                 param(DAMPING + $k, concat!("c_", $s), "N.s/m", STOREY_6_6HZ.damping,
                     concat!("c_", $s, ": damping of storey ", $s, "; default C_b2 of Table 1")),
                 param(YIELD_DRIFT + $k, concat!("yield_drift_", $s), "m", BOUC_WEN_DEFAULT.yield_displacement,

@@ -36,7 +36,7 @@ static VARS: &[Variable] = &[
         causality: Causality::Parameter,
         variability: Variability::Fixed,
         initial: None,
-        description: "K_ad, Table 2 (read as 1.60e2, SPEC §1)",
+        description: "K_ad, Table 2 (read as 1.60e2, docs/paper-reading.md#k_ad)",
         depends_on: None,
     },
     Variable {

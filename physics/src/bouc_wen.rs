@@ -68,7 +68,7 @@ pub struct BoucWen {
 
 /// Defaults for the paper's 6.6 Hz specimen (M_b = 590 kg, K_b = 1e6 N/m).
 ///
-/// Under the SPEC §4 test signal the *linear* specimen deflects 3.3 mm RMS
+/// Under the docs/test-signal.md test signal the *linear* specimen deflects 3.3 mm RMS
 /// and 10.3 mm peak without the DOB, 5.4 mm RMS and 15.0 mm peak with it
 /// (closed loop, tuned preset, 40 s). u_y = 2 mm therefore yields it in
 /// every run (peak ductility about 5 in the linear estimate), with a yield

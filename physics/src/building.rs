@@ -57,7 +57,7 @@ pub struct Storey {
 }
 
 /// The paper's 6.6 Hz specimen as one storey: M_b = 590 kg, K_b = 1e6 N/m,
-/// C_b = 48.71 N·s/m (Table 1, specimen 2, as SPEC.md §1 reads it).
+/// C_b = 48.71 N·s/m (Table 1, specimen 2, as docs/paper-reading.md#k_b reads it).
 pub const STOREY_6_6HZ: Storey = Storey { mass: 590.0, stiffness: 1.00e6, damping: 48.71, hysteresis: None };
 
 /// The building: its storeys from the table up.

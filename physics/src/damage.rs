@@ -36,8 +36,8 @@ pub struct EnergyDamage {
 
 /// Defaults for the paper's degrading scenario: d_max = 1 − 3.47e5/1e6 =
 /// 0.653, so the fully damaged 6.55 Hz specimen ends at 3.86 Hz as in
-/// SPEC §5; E_ref = 20 J, against the 35 J (no DOB) and 96 J (DOB) that the
-/// linear 6.6 Hz specimen's damper dissipates over the 40 s SPEC §4 test.
+/// docs/scenarios.md; E_ref = 20 J, against the 35 J (no DOB) and 96 J (DOB) that the
+/// linear 6.6 Hz specimen's damper dissipates over the 40 s docs/test-signal.md test.
 pub const ENERGY_DAMAGE_DEFAULT: EnergyDamage = EnergyDamage { energy_ref: 20.0, damage_max: 0.653 };
 
 impl Default for EnergyDamage {

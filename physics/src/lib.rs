@@ -1,8 +1,8 @@
 //! Plant model of the uni-axial electro-hydraulic shaking table of
 //! Iwasaki, Ito, Kawafuku, Hirai, Dozono and Kurosaki, "Disturbance
 //! observer-based practical control of shaking tables with nonlinear
-//! specimen", IFAC 2005 (`shared/spec/iwasaki2005-dob-shaking-table.txt`,
-//! read as `shared/SPEC.md` says). This crate knows nothing of FMI.
+//! specimen", IFAC 2005 (equations in docs/model.md#plant,
+//! read as docs/paper-reading.md says). This crate knows nothing of FMI.
 //!
 //! # Equations (SI units)
 //!

@@ -81,14 +81,14 @@ impl PlantParams {
 pub struct Limits {
     /// `valve_command_max` \[V\]: the servo amplifier saturates at |V_e| = this.
     ///
-    /// Default 10 V, the usual ±10 V servo-amplifier range. The SPEC §4 test
+    /// Default 10 V, the usual ±10 V servo-amplifier range. The docs/test-signal.md test
     /// signal (1 m/s² RMS, 0.5-20 Hz) needs a table velocity of about
     /// 0.036 m/s RMS; at steady flow V_e = v (A_a + C_al C_af / A_a) / K_sv
     /// = 15.4 V·s/m · v, i.e. about 0.56 V RMS and about 2.5 V peak (crest
     /// factor ≈ 4), so the default is never reached in the paper's tests.
     pub valve_command_max: f64,
     /// `stroke_max` \[m\]: the piston stroke end |Y_p|. Default 0.25 m, far above
-    /// the ≈ 4 mm RMS table displacement of the SPEC §4 signal. Crossing it is
+    /// the ≈ 4 mm RMS table displacement of the docs/test-signal.md signal. Crossing it is
     /// only reported.
     pub stroke_max: f64,
 }

@@ -146,7 +146,7 @@ impl Plant {
     /// both ends of each sub-step, solved implicitly (a 2×2 system): global
     /// error O(h⁴), against an independent fine RK4 reference 2.6e-7, 1.6e-8,
     /// 1.0e-9, 6.3e-11 at h = 2.5, 1.25, 0.625, 0.3125 ms for a drift 50×
-    /// faster than SPEC §5's. Over the SPEC §5 drift itself (6.55 → 3.86 Hz,
+    /// faster than docs/scenarios.md#the-degrading-specimen. Over the docs/scenarios.md#the-degrading-specimen drift itself (6.55 → 3.86 Hz,
     /// 8-32 s) at 0.2 ms the specimen force differs from finer runs by
     /// ≤ 5e-11 of its peak, which is accumulated rounding (tests in
     /// `tests/degrading.rs`).

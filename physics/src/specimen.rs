@@ -26,7 +26,7 @@ pub enum Specimen {
     /// Linear specimen whose natural frequency f_n(t) = √(K_b/M_b)/2π drifts
     /// linearly in time from `f_start` to `f_end` between `t_start` and
     /// `t_end`, and is constant outside: K_b(t) = M_b (2π f_n(t))².
-    /// This is the "damage" scenario of SPEC §5 (see [`DEGRADING_SCENARIO`]).
+    /// This is the "damage" scenario of docs/scenarios.md#the-degrading-specimen (see [`DEGRADING_SCENARIO`]).
     Degrading {
         /// `M_b` \[kg\]: specimen mass.
         m_b: f64,
@@ -113,15 +113,15 @@ impl From<LinearSpecimen> for Specimen {
 pub const SPECIMEN_3_9HZ: LinearSpecimen = LinearSpecimen { m_b: 590.0, k_b: 3.47e5, c_b: 28.61 };
 
 /// Specimen 2 of Table 1: M_b2, C_b2 = 48.71 N·s/m, with K_b2 = 1.00e6 N/m as
-/// read in SPEC.md §1 (printed 1.00e8); 6.552 Hz, damping ratio 0.001.
+/// read in docs/paper-reading.md#k_b (printed 1.00e8); 6.552 Hz, damping ratio 0.001.
 /// The paper's "6.6 Hz" specimen (Figs. 5 and 8).
 pub const SPECIMEN_6_6HZ: LinearSpecimen = LinearSpecimen { m_b: 590.0, k_b: 1.00e6, c_b: 48.71 };
 
 /// Specimen 3 of Table 1: M_b3, C_b3 = 97.86 N·s/m, with K_b3 = 4.06e6 N/m as
-/// read in SPEC.md §1 (printed 4.06e8); 13.203 Hz, damping ratio 0.001.
+/// read in docs/paper-reading.md#k_b (printed 4.06e8); 13.203 Hz, damping ratio 0.001.
 pub const SPECIMEN_13_2HZ: LinearSpecimen = LinearSpecimen { m_b: 590.0, k_b: 4.06e6, c_b: 97.86 };
 
-/// The degrading specimen of SPEC §5: 6.55 Hz → 3.86 Hz between 8 s and 32 s,
+/// The degrading specimen of docs/scenarios.md#the-degrading-specimen: 6.55 Hz → 3.86 Hz between 8 s and 32 s,
 /// M_b = 590 kg. C_b = 48.71 N·s/m is specimen 2's damping, i.e. a damping
 /// ratio C_b/(2 M_b ω_n) of 0.0010 at 6.55 Hz rising to 0.0017 at 3.86 Hz
 /// (a damaged specimen is not less damped).

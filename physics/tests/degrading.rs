@@ -5,7 +5,7 @@ mod common;
 use common::{absolute, at_chunk_ends, command, rel_err, rk4, sci, Abs};
 use table_physics::{specimen_frequency, Plant, PlantConfig, Specimen, DEGRADING_SCENARIO, SPECIMEN_6_6HZ, TABLE1};
 
-/// The SPEC §5 drift squeezed into 0.5 s (50× faster than the scenario), so
+/// The docs/scenarios.md#the-degrading-specimen drift squeezed into 0.5 s (50× faster than the scenario), so
 /// the time variation is strong and a fine reference stays cheap.
 const FAST: Specimen =
     Specimen::Degrading { m_b: 590.0, c_b: 48.71, f_start: 6.55, f_end: 3.86, t_start: 0.1, t_end: 0.6 };
@@ -52,7 +52,7 @@ fn degrading_scheme_converges() {
     assert!(errs[3] < 2e-10);
 }
 
-/// Specimen force over the SPEC §5 scenario (7.5-32.5 s, across the whole
+/// Specimen force over the docs/scenarios.md#the-degrading-specimen scenario (7.5-32.5 s, across the whole
 /// drift) with the input held over 0.2 ms and internal steps of `h`.
 fn scenario_force(h: f64) -> Vec<f64> {
     let ts = 2e-4;
@@ -79,7 +79,7 @@ fn scenario_error_at_controller_period() {
     let fine = scenario_force(1e-4);
     let peak = fine.iter().fold(0.0_f64, |m, d| m.max(d.abs()));
     let err = coarse.iter().zip(&fine).fold(0.0_f64, |m, (a, b)| m.max((a - b).abs()));
-    println!("SPEC 5 scenario: max |dD| / max |D| at 0.2 ms = {:.3e} (peak D = {peak:.1} N)", err / peak);
+    println!("docs/scenarios.md scenario: max |dD| / max |D| at 0.2 ms = {:.3e} (peak D = {peak:.1} N)", err / peak);
     assert!(err / peak < 1e-9);
 }
 

@@ -85,7 +85,7 @@ fn damped_modes_near_closed_form() {
 
 #[test]
 fn specimen_frequencies() {
-    // SPEC.md §1: 3.860, 6.552, 13.203 Hz (rounded to 1e-3 Hz), damping ratio
+    // docs/paper-reading.md#k_b: 3.860, 6.552, 13.203 Hz (rounded to 1e-3 Hz), damping ratio
     // C_b / (2 √(K_b M_b)) ≈ 0.001: the printed C_b give 0.0009993, 0.0010027
     // and 0.0010008, so 0.5 %.
     for (s, f) in [(SPECIMEN_3_9HZ, 3.860), (SPECIMEN_6_6HZ, 6.552), (SPECIMEN_13_2HZ, 13.203)] {

@@ -5,8 +5,8 @@ sweeps over specimens that scale out with Dask.
 Modules
 -------
 cosim    the hand-written FMI 2.0 master (Gauss-Seidel / Jacobi, ctypes fast path)
-spectra  the SPEC.md section 5 metrics (Welch PSD, PSD deviation, NRMSE)
-presets  the SPEC.md section 2 parameter presets and the specimen parameters
+spectra  the docs/metrics.md metrics (Welch PSD, PSD deviation, NRMSE)
+presets  the docs/presets.md parameter presets and the specimen parameters
 fmus     FMUs as bytes that travel to Dask workers (no shared file system)
 sweep    grid / random sweeps on Dask, results table, heat maps, CLI
 """

@@ -6,7 +6,7 @@ sweep (shaketable.sweep) both import it from here.
 - Variables are looked up by name from `fmpy.read_model_description`
   (value references are never hard-coded).
 - Communication points are t_n = n*h (never an accumulated sum of h).
-- Two masters for the plant/controller loop (SPEC.md section 3):
+- Two masters for the plant/controller loop (docs/model.md#timing-and-discretisation):
   * Gauss-Seidel: plant outputs(t_n) -> controller inputs -> controller
     outputs(t_n) (direct feedthrough) -> plant input -> doStep both. Zero delay.
   * Jacobi: both FMUs' outputs at t_n are read first (the controller's with
@@ -50,7 +50,7 @@ try:  # formats the FMU's printf-style messages before they reach Python
 except Exception:  # pragma: no cover - fmpy always ships it on linux64
     addLoggerProxy = None
 
-H = 2e-4  # Ts of Table 2 = communication step of the closed loop (SPEC section 3)
+H = 2e-4  # Ts of Table 2 = communication step of the closed loop (docs/model.md#timing-and-discretisation)
 
 _extracted = {}
 

@@ -1,8 +1,8 @@
-"""SPEC.md section 2 presets and the specimen parameterisation of the sweeps."""
+"""docs/presets.md presets and the specimen parameterisation of the sweeps."""
 
 import math
 
-# SPEC.md section 2: the three feedforward gains that differ.
+# docs/presets.md: the three feedforward gains that differ.
 PRESETS = {
     "tuned": {"A_I": 0.0369, "V_I": 0.177, "B": 0.025},
     "paper": {"A_I": 0.008, "V_I": 0.12, "B": 0.25},
@@ -10,7 +10,7 @@ PRESETS = {
 
 # Table 1: the table's moving mass (the plant FMU's start value of M_t).
 M_T = 2700.0
-# Table 1's specimens have damping ratio 0.001 (SPEC.md section 1).
+# Table 1's specimens have damping ratio 0.001 (docs/paper-reading.md).
 ZETA_PAPER = 0.001
 
 

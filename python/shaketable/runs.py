@@ -2,7 +2,7 @@
 
 A `Run` is a point of the sweep: preset, specimen (natural frequency, mass
 ratio, damping ratio; or none: the bare table), DOB on/off and the signal
-(built-in SPEC.md section 4 reference: duration and seed). Its `key` names it
+(built-in docs/test-signal.md reference: duration and seed). Its `key` names it
 in the results file.
 
 The worker functions take the FMUs as `FmuBlob`s (bytes), never as paths, and
@@ -44,7 +44,7 @@ class Run:
     mass_ratio: Optional[float] = None  # M_b / M_t
     zeta: Optional[float] = None  # specimen damping ratio
     dob: bool = False
-    duration_s: float = 40.0  # reference_duration (SPEC.md section 4)
+    duration_s: float = 40.0  # reference_duration (docs/test-signal.md)
     seed: int = 1  # reference_seed
 
     def __post_init__(self):

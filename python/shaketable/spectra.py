@@ -1,4 +1,4 @@
-"""PSD and deviation metrics exactly as SPEC.md section 5 defines them.
+"""PSD and deviation metrics exactly as docs/metrics.md defines them.
 
 The one implementation: tests/python/spectra.py re-exports this module.
 
@@ -19,7 +19,7 @@ BAND = (0.5, 20.0)
 
 
 def psd(x, fs=FS):
-    """One-sided Welch PSD per SPEC section 5; returns (f, P)."""
+    """One-sided Welch PSD per docs/metrics.md; returns (f, P)."""
     x = np.asarray(x, dtype=float)
     if x.size < NPERSEG:
         raise ValueError(

@@ -403,7 +403,7 @@ def build_parser():
     p = argparse.ArgumentParser(
         prog="python -m shaketable.sweep",
         description="Sweep specimens of the shaking table (ShakingTable.fmu + DobController.fmu) on Dask: "
-                    "a table of the SPEC.md section 5 metrics per run and heat maps of the PSD deviation.",
+                    "a table of the docs/metrics.md metrics per run and heat maps of the PSD deviation.",
         formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     mode = p.add_mutually_exclusive_group()
     mode.add_argument("--grid", action="store_true", help="every combination of the axes (the default)")

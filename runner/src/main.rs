@@ -52,7 +52,7 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Runs every scenario of SPEC §5 and writes CSVs, metrics.json, report.md and figures
+    /// Runs every scenario of docs/scenarios.md and writes CSVs, metrics.json, report.md and figures
     Paper(PaperArgs),
     /// Runs one scenario (or the scenarios of a file) and writes its CSV and metrics.json
     Run(RunArgs),
@@ -63,7 +63,7 @@ enum Command {
 /// Options shared by `paper` and `run`.
 #[derive(Args)]
 struct Common {
-    /// Feedforward gains A_I, V_I, B (SPEC §2): tuned = 0.0369, 0.177, 0.025; paper = 0.008, 0.12, 0.25 [default: tuned]
+    /// Feedforward gains A_I, V_I, B (docs/presets.md): tuned = 0.0369, 0.177, 0.025; paper = 0.008, 0.12, 0.25 [default: tuned]
     #[arg(long, value_enum)]
     preset: Option<Preset>,
     /// Seed of the built-in test signal (controller.reference_seed) [default: the FMU's, 1]
@@ -235,7 +235,7 @@ fn batch_command(
         Some(r) => {
             format!("external record {} ({} samples, resampled to Ts by linear interpolation)", r.source, r.time.len())
         }
-        None => "built-in test signal (SPEC §4)".into(),
+        None => "built-in test signal (docs/test-signal.md)".into(),
     };
     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
     let b = Batch {

@@ -1,4 +1,4 @@
-//! How a run is judged (SPEC §5): PSD deviation in dB over 0.5–20 Hz, and the
+//! How a run is judged (docs/metrics.md): PSD deviation in dB over 0.5–20 Hz, and the
 //! time-domain NRMSE, each against the reference and against the bare table.
 
 use crate::spectra::{welch, Psd, NPERSEG};
@@ -76,7 +76,7 @@ pub fn psd(x: &[f64], fs: f64, nperseg: usize) -> Psd {
 }
 
 /// Segment length for a record sampled every `h` when the controller samples
-/// every `ts`: SPEC §5's 32768 points at T_s, i.e. the same segment duration
+/// every `ts`: the 32768 points at T_s of docs/metrics.md, i.e. the same segment duration
 /// and so the same Δf ≈ 0.153 Hz whatever the communication step.
 pub fn nperseg(h: f64, ts: f64) -> usize {
     ((NPERSEG as f64 * ts / h).round() as usize).max(16)

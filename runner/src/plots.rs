@@ -80,7 +80,7 @@ fn psd_range(ps: &[&Psd], lo: f64, hi: f64) -> (f64, f64) {
     (top * 1e-5, top)
 }
 
-/// The test signal's target PSD shape (SPEC §4), 1 on the flat part.
+/// The test signal's target PSD shape (docs/test-signal.md), 1 on the flat part.
 fn target_shape(f: f64) -> f64 {
     match f {
         f if !(0.5..=20.0).contains(&f) => 0.0,
@@ -150,7 +150,7 @@ fn fig_reference<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, o: &Outcome,
     let title = if external {
         "Acceleration reference (external record, resampled to Ts)"
     } else {
-        "Acceleration reference (test signal, SPEC §4; cf. paper Fig. 4)"
+        "Acceleration reference (test signal, docs/test-signal.md; cf. paper Fig. 4)"
     };
     let dur = o.a_ref.len() as f64 * h;
     let amax = o.a_ref.iter().fold(0.0f64, |m, v| m.max(v.abs())) * 1.1;

@@ -19,7 +19,7 @@ pub struct RunInfo<'a> {
     pub controller: &'a Fmu,
     /// Specimen.fmu, with `run --specimen-fmu`.
     pub specimen: Option<&'a Fmu>,
-    /// "built-in test signal (SPEC §4)" or the record's file name.
+    /// "built-in test signal (docs/test-signal.md)" or the record's file name.
     pub reference: String,
     pub wall: Duration,
 }
@@ -567,7 +567,7 @@ pub fn report_md(r: &Results, info: &RunInfo, figures: &[(String, String)]) -> S
     s += "\n## Metrics\n\n";
     let _ = writeln!(
         s,
-        "- **PSD**: Welch's method, Hann window, {}-point segments (Δf = {:.4} Hz; SPEC §5's 32768 points at T_s, \
+        "- **PSD**: Welch's method, Hann window, {}-point segments (Δf = {:.4} Hz; the 32768 points at T_s of docs/metrics.md, \
          the same 6.55 s segment at any other step), 50 % overlap, each segment's mean removed, averaged over the whole record.",
         r.nperseg,
         1.0 / (r.nperseg as f64 * r.h),

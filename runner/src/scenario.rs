@@ -4,7 +4,7 @@
 //! is reported before anything runs.
 //!
 //! The file format is documented in `scenarios/paper.toml`, which is also the
-//! built-in list of SPEC §5.
+//! built-in list of docs/scenarios.md.
 
 use crate::fmu::{Fmu, Value};
 use crate::master::MasterKind;
@@ -15,10 +15,10 @@ use std::f64::consts::PI;
 use std::fmt;
 use std::str::FromStr;
 
-/// The built-in scenario list (SPEC §5).
+/// The built-in scenario list (docs/scenarios.md).
 pub const PAPER_TOML: &str = include_str!("../scenarios/paper.toml");
 
-/// The feedforward presets of SPEC §2.
+/// The feedforward presets of docs/presets.md.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Preset {
@@ -112,9 +112,9 @@ pub enum Specimen {
     None,
     /// The plant's own M_b, K_b, C_b.
     Linear,
-    /// A Table 1 specimen (SPEC §1): frequency label, K_b, C_b; M_b = 590 kg.
+    /// A Table 1 specimen (docs/paper-reading.md#k_b): frequency label, K_b, C_b; M_b = 590 kg.
     Table1(&'static str, f64, f64),
-    /// 6.55 → 3.86 Hz between 8 and 32 s (SPEC §5).
+    /// 6.55 → 3.86 Hz between 8 and 32 s (docs/scenarios.md#the-degrading-specimen).
     Degrading,
 }
 
@@ -335,7 +335,7 @@ impl ScenarioFile {
         })
     }
 
-    /// The built-in list of SPEC §5.
+    /// The built-in list of docs/scenarios.md.
     pub fn paper() -> ScenarioFile {
         // The embedded file is checked by a unit test, so this cannot fail at run time.
         ScenarioFile::parse(PAPER_TOML, "scenarios/paper.toml").unwrap_or_default()

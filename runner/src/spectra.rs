@@ -1,11 +1,11 @@
-//! Power spectral density by Welch's method, as SPEC §5 prescribes and as
+//! Power spectral density by Welch's method, as docs/metrics.md prescribes and as
 //! `scipy.signal.welch(x, fs, window="hann", nperseg, noverlap=nperseg/2,
 //! detrend="constant", scaling="density")` computes it, so the numbers can be
 //! compared with an independent implementation bin by bin.
 
 use rustfft::{num_complex::Complex, FftPlanner};
 
-/// The segment length of SPEC §5: 32768 points, Δf ≈ 0.153 Hz at 5 kHz.
+/// The segment length of docs/metrics.md: 32768 points, Δf ≈ 0.153 Hz at 5 kHz.
 pub const NPERSEG: usize = 32768;
 
 /// A one-sided PSD: `psd[k]` is the density at `k · df`, in (unit of x)²/Hz.

@@ -11,9 +11,9 @@ import numpy as np
 import spectra
 from cosim import H, run_closed_loop
 
-# SPEC.md section 2 (one definition, in the package).
+# docs/presets.md (one definition, in the package).
 from shaketable.presets import PRESETS  # noqa: E402
-# Table 1 with SPEC.md section 1's reading of K_b2, K_b3: (M_b, K_b, C_b).
+# Table 1 with docs/paper-reading.md#k_b reading of K_b2, K_b3: (M_b, K_b, C_b).
 SPECIMENS = {
     "bare": None,
     "3.9Hz": (590.0, 3.47e5, 28.61),
@@ -26,7 +26,7 @@ def scenario_key(master, preset, specimen, dob):
     return f"{master}/{preset}/{specimen}/{'dob' if dob else 'nodob'}"
 
 
-# SPEC.md section 5: resonance drifting from 6.55 to 3.86 Hz between 8 and 32 s
+# docs/scenarios.md#the-degrading-specimen: resonance drifting from 6.55 to 3.86 Hz between 8 and 32 s
 # (K_b from K_b2 to K_b1; the FMU makes f_n, not K_b, linear in time).
 DEGRADING = {"specimen_model": "degrading", "M_b": 590.0, "K_b": 1.00e6, "C_b": 48.71,
              "K_b_end": 3.47e5, "degrading_t_start": 8.0, "degrading_t_end": 32.0}
@@ -56,7 +56,7 @@ def run_scenario(args):
     n = n_rec + n_tail
     out = run_closed_loop(plant_path, ctrl_path, plant_start(specimen), ctrl_start(preset, dob, duration), n, master)
     a_all = out["table_acceleration"]
-    # The record (SPEC.md section 5 metrics) is the reference's duration; the
+    # The record (docs/metrics.md metrics) is the reference's duration; the
     # tail after it (reference 0) is only for the decay check.
     a = a_all[:n_rec]
     r = out["acceleration_reference_used"][:n_rec]

@@ -282,7 +282,7 @@ def psd_close_db(x, y, fs, nperseg=8192, band=(0.5, 20.0)):
     """max |10 log10(P_x / P_y)| over the band: Welch, Hann, 50 % overlap, constant detrend.
 
     8192-point segments (1.64 s at 5 kHz) because the records here are 4 s,
-    shorter than SPEC section 5's 32768-point segment.
+    shorter than the 32768-point segment of docs/metrics.md.
     """
     f, px = scipy.signal.welch(x, fs=fs, window="hann", nperseg=nperseg, noverlap=nperseg // 2, detrend="constant")
     _, py = scipy.signal.welch(y, fs=fs, window="hann", nperseg=nperseg, noverlap=nperseg // 2, detrend="constant")

@@ -1,5 +1,5 @@
 """Re-export of `shaketable.spectra` (python/shaketable/spectra.py), the one
-implementation of the SPEC.md section 5 metrics: edit that file, not this one."""
+implementation of the docs/metrics.md metrics: edit that file, not this one."""
 
 try:
     import shaketable  # noqa: F401

@@ -1,19 +1,19 @@
 """The paper's experiment in miniature: ShakingTable.fmu + DobController.fmu
 in closed loop under two hand-written masters (Gauss-Seidel, Jacobi).
 
-Every scenario uses the full SPEC.md section 4 signal (built-in reference,
+Every scenario uses the full docs/test-signal.md signal (built-in reference,
 40 s at 5 kHz, ramps included): at 3.7 us per communication step (measured on
 this 2-core machine with the ctypes fast path of cosim.py; the plain fmpy
 methods cost ~12 us) a 42 s run (40 s record + 2 s decay tail) takes
 0.8-1.8 s of loop time depending on the machine's load, so the whole matrix
 (2 masters x 2 presets x 10 scenarios = 40 runs) takes 25-45 s on 2 worker
 processes. A shorter record would not do for the PSD
-claims anyway: a 32768-point Welch segment is 6.55 s, and SPEC.md section 5
+claims anyway: a 32768-point Welch segment is 6.55 s, and docs/metrics.md
 fixes the segment length; 40 s gives 11 segments at 50 % overlap.
 
 Scenarios: bare table; 3.9, 6.6, 13.2 Hz linear specimens (Table 1); the
-SPEC.md section 5 degrading specimen (6.55 -> 3.86 Hz between 8 and 32 s) —
-each without and with the DOB; presets `tuned` and `paper` (SPEC.md section 2).
+docs/scenarios.md#the-degrading-specimen degrading specimen (6.55 -> 3.86 Hz between 8 and 32 s) —
+each without and with the DOB; presets `tuned` and `paper` (docs/presets.md).
 
 Every number measured is written to target/test-reports/closed_loop_metrics.json.
 """
@@ -32,7 +32,7 @@ import spectra
 from closed_loop_runs import PRESETS, run_scenario, scenario_key
 from cosim import H, unzip
 
-DURATION = 40.0  # s, SPEC.md section 4
+DURATION = 40.0  # s, docs/test-signal.md
 TAIL = 2.0  # s run on after the reference has ended (it is 0 there): decay check
 MASTERS = ("gauss-seidel", "jacobi")
 SPECIMEN_NAMES = ("bare", "3.9Hz", "6.6Hz", "13.2Hz", "degrading")
@@ -72,14 +72,14 @@ def _tasks(plant_fmu, controller_fmu):
 def _g_b_sos(omega_a=2 * math.pi * 0.5, omega_b=2 * math.pi * 500.0, fs=1 / H):
     """G_B of eq (19) built independently: six identical sections
     omega_b s / ((s + omega_a)(s + omega_b)), each discretised with Tustin
-    (scipy.signal.bilinear, no pre-warping, as SPEC.md section 3 asks)."""
+    (scipy.signal.bilinear, no pre-warping, as docs/model.md#timing-and-discretisation asks)."""
     b, a = scipy.signal.bilinear([omega_b, 0.0], [1.0, omega_a + omega_b, omega_a * omega_b], fs=fs)
     b = np.pad(b, (0, 3 - len(b)))
     return np.tile(np.r_[b / a[0], a / a[0]], (6, 1))
 
 
 def _gl_n_over_aa_ba(fs=1 / H):
-    """G_L N(s)/A_a of eqs (18)-(19) as SPEC.md section 1 reads them, from
+    """G_L N(s)/A_a of eqs (18)-(19) as docs/paper-reading.md reads them, from
     Tables 1-2 (not from the FMU): N(s) = (s^2 + 2 zeta w_sv s + w_sv^2)
     (K_a s + C_al)/(K_sv w_sv^2) + K_pr F_pr, G_L = (w_l/(s + w_l))^3,
     w_l = 2 pi 250; one third-order section, Tustin."""
@@ -165,7 +165,7 @@ def closed_loop(plant_fmu, controller_fmu, report_dir):
 
     report = {
         "description": "Closed-loop runs of ShakingTable.fmu + DobController.fmu (tests/python/test_closed_loop.py)",
-        "signal": "built-in reference, SPEC.md section 4 defaults (seed 1, 1.0 m/s2 RMS, 40 s, 2 s ramps)",
+        "signal": "built-in reference, docs/test-signal.md defaults (seed 1, 1.0 m/s2 RMS, 40 s, 2 s ramps)",
         "welch": {"fs": spectra.FS, "window": "hann", "nperseg": spectra.NPERSEG,
                   "noverlap": spectra.NOVERLAP, "detrend": "constant", "band_hz": list(spectra.BAND)},
         "deviation": "10 log10(P_table / P_ref) over 0.5-20 Hz; vs_reference: P_ref = PSD(acceleration_reference_used); "
@@ -217,7 +217,7 @@ def test_every_run_stable(closed_loop):
 
 
 def test_jacobi_close_to_gauss_seidel(closed_loop):
-    # SPEC.md section 3: the Jacobi master's one-sample delay (0.2 ms, 1.4 deg
+    # docs/model.md#timing-and-discretisation: the Jacobi master's one-sample delay (0.2 ms, 1.4 deg
     # of phase at 20 Hz) "hardly matters". Asserted as: the Jacobi PSD is
     # within the brief's 1 dB tracking tolerance of the Gauss-Seidel one over
     # 0.5-20 Hz, in every scenario.
@@ -233,7 +233,7 @@ def test_jacobi_close_to_gauss_seidel(closed_loop):
 
 @pytest.mark.parametrize("master", MASTERS)
 def test_bare_table_tuned_tracks_reference(closed_loop, master):
-    # SPEC.md section 2: the `tuned` preset reproduces the reference PSD out to
+    # docs/presets.md: the `tuned` preset reproduces the reference PSD out to
     # 20 Hz; brief: within +-1 dB over 0.5-20 Hz.
     m = closed_loop["metrics"][scenario_key(master, "tuned", "bare", False)]["vs_reference"]
     print(f"{master} tuned bare vs reference: max |dev| {m['max_abs_dev_db']:.3f} dB at {m['max_dev_freq_hz']:.2f} Hz, "
@@ -243,7 +243,7 @@ def test_bare_table_tuned_tracks_reference(closed_loop, master):
 
 @pytest.mark.parametrize("master", MASTERS)
 def test_bare_table_paper_preset_as_spec_says(closed_loop, master):
-    # SPEC.md section 2: with the paper's gains the bare table is "about -5 dB
+    # docs/presets.md: with the paper's gains the bare table is "about -5 dB
     # at 20 Hz" (read as -5 +- 1 dB), and the compensator's high-pass (1.13 Hz,
     # damping ratio 0.17, resonant peak 1/(2 zeta sqrt(1 - zeta^2)) = +9.5 dB)
     # distorts everything below 2 Hz (asserted: a deviation above +6 dB there).
@@ -289,7 +289,7 @@ def test_13_2hz_and_degrading_reported_only(closed_loop):
 
 
 def test_dob_command_is_gl_n_over_aa_of_estimate(closed_loop):
-    # The compensation path, eqs (18)-(19) with SPEC.md's + sign: dob_command =
+    # The compensation path, eqs (18)-(19) with the + sign of docs/paper-reading.md#dob-sign: dob_command =
     # G_L N(s)/A_a applied to disturbance_estimate. Built independently in
     # Python (Tustin of the third-order section): same discretisation, so only
     # rounding separates them (measured ~2e-12 of the peak); bound 1e-9.

@@ -1,5 +1,5 @@
 """DobController.fmu through fmpy: validation, the built-in reference of
-SPEC.md section 4, refusal of bad parameters, the tunable dob_enabled."""
+docs/test-signal.md, refusal of bad parameters, the tunable dob_enabled."""
 
 import math
 
@@ -16,7 +16,7 @@ import spectra
 from cosim import H, Slave, run_controller_alone
 
 TS = 2e-4
-N_FULL = 200_000  # 40 s at 5 kHz (SPEC.md section 4)
+N_FULL = 200_000  # 40 s at 5 kHz (docs/test-signal.md)
 
 
 def test_validate_fmu(controller_fmu):
@@ -25,7 +25,7 @@ def test_validate_fmu(controller_fmu):
 
 
 def test_start_values_are_tuned_preset(controller_fmu):
-    # SPEC.md section 2: the default is the `tuned` preset; Table 2 otherwise
+    # docs/presets.md: the default is the `tuned` preset; Table 2 otherwise
     # (K_ad read as 1.60e2, section 1). Exact up to the XML's decimals.
     md = read_model_description(str(controller_fmu))
     start = {v.name: v.start for v in md.modelVariables}
@@ -76,7 +76,7 @@ def test_reference_seed_changes_signal(controller_fmu):
 
 
 def _ramp_weight(n, ramp=2.0, ts=TS):
-    """SPEC.md section 4 raised-cosine ramps, as control/src/signal.rs writes them:
+    """docs/test-signal.md raised-cosine ramps, as control/src/signal.rs writes them:
     w(k) = h(k Ts) h((N - k) Ts), h(tau) = (1 - cos(pi tau/ramp))/2 for tau < ramp, else 1."""
     k = np.arange(n)
     tau0, tau1 = k * ts, (n - k) * ts
@@ -86,7 +86,7 @@ def _ramp_weight(n, ramp=2.0, ts=TS):
 
 
 def _shape(f):
-    """SPEC.md section 4 trapezoid: (f/2)^2, 1, (15/f)^8 on 0.5-2, 2-15, 15-20 Hz; 0 outside."""
+    """docs/test-signal.md trapezoid: (f/2)^2, 1, (15/f)^8 on 0.5-2, 2-15, 15-20 Hz; 0 outside."""
     f = np.asarray(f, dtype=float)
     s = np.where(f < 2.0, (f / 2.0) ** 2, np.where(f <= 15.0, 1.0, (15.0 / np.maximum(f, 1e-300)) ** 8))
     return np.where((f >= 0.5 - 1e-9) & (f <= 20.0 + 1e-9), s, 0.0)
@@ -132,7 +132,7 @@ def test_reference_is_the_spec_multisine(unramped):
     amp = np.abs(X[band]) / np.sqrt(_shape(f[band]))
     print(f"line amplitude / sqrt(shape): spread {amp.max() / amp.min() - 1:.1e}")
     assert amp.max() / amp.min() - 1 < 1e-9
-    # (c) RMS of the unramped record: exactly 1.0 m/s2 (SPEC.md section 4),
+    # (c) RMS of the unramped record: exactly 1.0 m/s2 (docs/test-signal.md),
     # to the rounding of the de-ramping: 1e-9.
     rms = math.sqrt(float(np.mean(x ** 2)))
     print(f"RMS of the unramped record: {rms:.15f} m/s2")
@@ -187,9 +187,9 @@ def test_reference_psd_shape(builtin_reference):
     print(f"per-bin deviation from the trapezoid {dev.min():+.2f} .. {dev.max():+.2f} dB "
           f"(bound {lo:+.2f} .. {hi:+.2f}); std {dev.std():.2f} dB")
     assert lo < dev.min() and dev.max() < hi
-    # 1-Hz band means ("flat within a few dB", and the slopes where SPEC puts
+    # 1-Hz band means ("flat within a few dB", and the slopes where docs/test-signal.md puts
     # them): ~6.5 bins each, ~4.4 independent, nu ~ 90, spread 0.65 dB, so
-    # 3.9 sigma (family-wise 1e-3 over 20 bands) = 2.5 dB; SPEC.md section 5's
+    # 3.9 sigma (family-wise 1e-3 over 20 bands) = 2.5 dB; docs/metrics.md
     # +-3 dB is the tolerance.
     bands = []
     for lo_f in np.arange(1.0, 20.0, 1.0):
@@ -321,7 +321,7 @@ def test_dob_enabled_tunable_mid_run(controller_fmu):
 
 
 def test_interface_contract(controller_fmu):
-    # SPEC.md section 6 (names, units, causalities, enumeration items) and
+    # docs/interface.md (names, units, causalities, enumeration items) and
     # section 3 (direct feedthrough declared in the ModelStructure).
     md = read_model_description(str(controller_fmu))
     assert md.fmiVersion == "2.0" and md.coSimulation.modelIdentifier == "DobController"

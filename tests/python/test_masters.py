@@ -1,6 +1,6 @@
 """Agreement across FMI masters: one closed loop, five masters, the same FMUs.
 
-Scenario (SPEC.md sections 2, 4, 5): the 6.6 Hz specimen of Table 1 (M_b = 590 kg,
+Scenario (docs/presets.md, docs/test-signal.md, docs/metrics.md): the 6.6 Hz specimen of Table 1 (M_b = 590 kg,
 K_b = 1.00e6 N/m, C_b = 48.71 N s/m), DOB on, `tuned` preset, the built-in test
 signal shortened to 4 s with 1 s ramps (seed 1), h = Ts = 0.2 ms, 20 000 steps.
 

@@ -12,14 +12,14 @@ from fmpy.validation import validate_fmu
 
 from cosim import Slave, run_open_loop
 
-# Table 1 (SPEC.md section 1 for the K_b readings).
+# Table 1 (docs/paper-reading.md#k_b for the K_b readings).
 TABLE1 = {
     "K_sv": 4.01e-4, "omega_sv": 3.43e2, "zeta_sv": 1.42, "C_al": 9.37e-12,
     "A_a": 6.18e-3, "K_a": 1.42e-13, "M_t": 2.70e3, "M_a": 1.90e2,
     "C_af": 3.91e3, "C_j": 5.83e4, "K_j": 4.13e8,
 }
 # The three linear specimens (M_b, K_b, C_b) and their fixed-base natural
-# frequency rounded to 1e-3 Hz (SPEC.md section 1).
+# frequency rounded to 1e-3 Hz (docs/paper-reading.md).
 SPECIMENS = {
     "3.9Hz": ((590.0, 3.47e5, 28.61), 3.860),
     "6.6Hz": ((590.0, 1.00e6, 48.71), 6.552),
@@ -114,7 +114,7 @@ def test_specimen_frequency_parameter_and_ringing(plant_fmu, name):
         plant.initialize({"specimen_model": "linear", "M_b": m_b, "K_b": k_b, "C_b": c_b}, 0.0, 3.0)
         f = plant.get("specimen_frequency")
         # Calculated parameter = sqrt(K_b/M_b)/2pi: same formula in double
-        # precision, 1e-12 relative; and SPEC.md's rounded value to 1e-3 Hz.
+        # precision, 1e-12 relative; and docs/paper-reading.md#k_b's rounded value to 1e-3 Hz.
         assert f == pytest.approx(math.sqrt(k_b / m_b) / (2 * math.pi), rel=1e-12)
         assert abs(f - f_spec) < 1e-3, f
         # The specimen on the real table rings at its mode, which the Rust test
@@ -170,7 +170,7 @@ def test_oil_column_frequency_parameter(plant_fmu):
 
 def test_trajectory_independent_of_communication_step(plant_fmu):
     # The plant integrates exactly for a held input (matrix exponential,
-    # SPEC.md section 3), so five steps of 0.2 ms and one of 1 ms give the same
+    # docs/model.md#timing-and-discretisation), so five steps of 0.2 ms and one of 1 ms give the same
     # state up to rounding, which accumulates over the 1000 steps (measured
     # at most ~3e-12 of the peak, on specimen_force, the small difference of
     # large spring and damper forces). Tolerance 1e-9 of each signal's peak.
@@ -241,7 +241,7 @@ def test_fixed_enumeration_after_initialization_refused(plant_fmu):
 
 
 def test_interface_contract(plant_fmu):
-    # SPEC.md section 6: names, units, causalities and enumeration items are fixed.
+    # docs/interface.md: names, units, causalities and enumeration items are fixed.
     md = read_model_description(str(plant_fmu))
     assert md.fmiVersion == "2.0" and md.coSimulation.modelIdentifier == "ShakingTable"
     v = {x.name: x for x in md.modelVariables}

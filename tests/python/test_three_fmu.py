@@ -3,7 +3,7 @@ closed loop with DobController.fmu, through three masters.
 
 Scenario: the one of test_masters.py with its specimen moved into its own FMU:
 one linear storey m_1 = 590 kg, k_1 = 1.00e6 N/m, c_1 = 48.71 N s/m (the 6.6 Hz
-specimen of Table 1, SPEC.md section 1), DOB on, `tuned` preset, the built-in
+specimen of Table 1, docs/paper-reading.md), DOB on, `tuned` preset, the built-in
 test signal shortened to 4 s with 1 s ramps (seed 1), h = Ts = 0.2 ms.
 
 (a) fmpy FMU2Slave under cosim.py's Gauss-Seidel with the specimen FMU vs

@@ -52,11 +52,12 @@ impl Record {
     }
 }
 
-/// Reads `path`: `.AT2` (any case) as a PEER record, anything else as CSV.
+/// Reads `path`: a PEER record (recognised by its content, whatever the
+/// extension, or by an `.AT2` extension) or else a two-column CSV.
 /// `units` defaults to g for AT2 and m/s² for CSV.
 pub fn read(path: &Path, units: Option<Units>) -> Result<Record> {
     let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-    let is_at2 = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("at2"));
+    let is_at2 = looks_like_at2(&text) || path.extension().is_some_and(|e| e.eq_ignore_ascii_case("at2"));
     let name = path.display().to_string();
     let rec = if is_at2 {
         parse_at2(&text, units.unwrap_or(Units::G), &name)
@@ -64,6 +65,15 @@ pub fn read(path: &Path, units: Option<Units>) -> Result<Record> {
         parse_csv(&text, units.unwrap_or(Units::Ms2), &name)
     };
     rec.with_context(|| format!("reading the ground-motion record {name}"))
+}
+
+/// Whether `text` is a PEER record: its fourth line names both NPTS and DT
+/// (a CSV's fourth line is two numbers).
+pub fn looks_like_at2(text: &str) -> bool {
+    text.lines().nth(3).is_some_and(|l| {
+        let u = l.to_ascii_uppercase();
+        u.contains("NPTS") && u.contains("DT")
+    })
 }
 
 /// The number after `key` on `line` (skipping '=', ':' and spaces), as text.
@@ -76,8 +86,10 @@ fn field<'a>(line: &'a str, key: &str) -> Option<&'a str> {
     Some(&rest[..end])
 }
 
-/// A PEER NGA record: three header lines, then "NPTS= n, DT= dt SEC", then the
-/// values, any number per line, sample i at t = i·DT.
+/// A PEER record: three header lines, then the count and the step in either
+/// style, the NGA one (`NPTS= 2000, DT= .0050 SEC`) or the older one
+/// (`   2000    0.0050    NPTS, DT`), then the values, any number per line,
+/// sample i at t = i·DT.
 pub fn parse_at2(text: &str, units: Units, source: &str) -> Result<Record> {
     let mut lines = text.lines();
     let header: Vec<&str> = lines.by_ref().take(4).collect();
@@ -85,12 +97,16 @@ pub fn parse_at2(text: &str, units: Units, source: &str) -> Result<Record> {
         bail!("an AT2 file has 4 header lines; this has {}", header.len());
     }
     let h = header[3];
-    let npts: usize =
-        field(h, "NPTS").and_then(|s| s.parse().ok()).with_context(|| format!("line 4 gives no NPTS: {h:?}"))?;
-    let dt: f64 = field(h, "DT")
-        .and_then(|s| s.parse().ok())
-        .filter(|d: &f64| *d > 0.0 && d.is_finite())
-        .with_context(|| format!("line 4 gives no positive DT: {h:?}"))?;
+    let (npts, dt) = match leading_pair(h) {
+        Some(pair) => pair,
+        None => (
+            field(h, "NPTS").and_then(|s| s.parse().ok()).with_context(|| format!("line 4 gives no NPTS: {h:?}"))?,
+            field(h, "DT").and_then(|s| s.parse().ok()).with_context(|| format!("line 4 gives no DT: {h:?}"))?,
+        ),
+    };
+    if !(dt > 0.0 && dt.is_finite()) {
+        bail!("line 4 gives no positive DT: {h:?}");
+    }
     let mut accel = Vec::with_capacity(npts);
     for (i, line) in lines.enumerate() {
         for tok in line.split_whitespace() {
@@ -107,6 +123,15 @@ pub fn parse_at2(text: &str, units: Units, source: &str) -> Result<Record> {
     }
     let time = (0..npts).map(|i| i as f64 * dt).collect();
     Ok(Record { time, accel, source: source.to_owned() })
+}
+
+/// The older PEER header: a count and a step, then the words NPTS and DT.
+fn leading_pair(line: &str) -> Option<(usize, f64)> {
+    let mut t = line.split(|c: char| c == ',' || c.is_whitespace()).filter(|t| !t.is_empty());
+    let npts = t.next()?.parse().ok()?;
+    let dt = t.next()?.parse().ok()?;
+    t.next().filter(|w| w.eq_ignore_ascii_case("NPTS"))?;
+    Some((npts, dt))
 }
 
 /// Two columns, time (s) and acceleration, separated by a comma, semicolon,
@@ -232,7 +257,9 @@ mod tests {
     #[test]
     fn at2_header_variants_and_errors() {
         let text = at2_text(5).replace("NPTS=  101, DT=   .0200 SEC", "101    0.0200    NPTS, DT");
-        assert!(parse_at2(&text, Units::G, "x").is_err(), "a header without NPTS= is refused");
+        check_resampled(&parse_at2(&text, Units::G, "x").unwrap(), G);
+        let text = at2_text(5).replace("NPTS=  101, DT=   .0200 SEC", "101  NPTS, DT");
+        assert!(parse_at2(&text, Units::G, "x").unwrap_err().to_string().contains("no NPTS"));
         let text = at2_text(5).replace("NPTS=  101, DT=   .0200 SEC", "NPTS=101 DT=0.02");
         assert_eq!(parse_at2(&text, Units::G, "x").unwrap().time.len(), N);
         let text = at2_text(5).replace("NPTS=  101", "NPTS=  102");
@@ -261,5 +288,26 @@ mod tests {
         let e = parse_csv("0,1\n0.1\n", Units::Ms2, "x").unwrap_err();
         assert!(e.to_string().contains("line 2"), "{e}");
         assert!(parse_csv("t,a\n0,1\n", Units::Ms2, "x").is_err());
+    }
+
+    /// The two header styles, as files: recognised by content whatever the
+    /// extension, read in g. The fixtures hold 8 values at DT = 5 ms, written
+    /// with 5 significant digits, so they must come back to 1e-15 relative.
+    #[test]
+    fn peer_files_of_both_header_styles_are_read_by_content() {
+        let want = [1e-3, 2e-3, -3e-3, 4e-3, 5e-3, -6e-3, 7e-3, 8e-3];
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data");
+        for file in ["peer-old-header.txt", "peer-nga-header.AT2"] {
+            let text = std::fs::read_to_string(dir.join(file)).unwrap();
+            assert!(looks_like_at2(&text), "{file}");
+            let rec = read(&dir.join(file), None).unwrap();
+            assert_eq!(rec.accel.len(), want.len(), "{file}");
+            for (i, (&a, &w)) in rec.accel.iter().zip(&want).enumerate() {
+                assert!((a - w * G).abs() <= 1e-15 * G, "{file} sample {i}: {a}");
+                assert!((rec.time[i] - 0.005 * i as f64).abs() < 1e-15);
+            }
+        }
+        // A CSV whose fourth line is numbers stays a CSV.
+        assert!(!looks_like_at2("t,a\n0,1\n0.1,2\n0.2,3\n"));
     }
 }

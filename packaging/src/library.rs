@@ -80,6 +80,15 @@ extern "C" {
         message: *const c_char,
         ...
     );
+    /// In `logger.c`: prints nothing, counts the messages in the `i32` at `env`.
+    fn packaging_logger_count(
+        env: *mut c_void,
+        instance: *const c_char,
+        status: Status,
+        category: *const c_char,
+        message: *const c_char,
+        ...
+    );
     fn calloc(n: usize, size: usize) -> *mut c_void;
     fn free(p: *mut c_void);
 }
@@ -250,23 +259,32 @@ impl Probe<'_> {
         };
         let name = cstr(md.model_identifier().unwrap_or("fmu"));
         let resources = cstr(&format!("file://{}/", std::env::temp_dir().display()));
-        let instantiate = |guid: &CString| {
+        let instantiate = |guid: &CString, callbacks: &CallbackFunctions| {
             // SAFETY: all pointers are valid NUL-terminated strings or the callbacks
             // struct, and outlive the instance (they live until `run` returns, after
             // fmi2FreeInstance).
             unsafe {
-                (api.instantiate)(name.as_ptr(), CO_SIMULATION, guid.as_ptr(), resources.as_ptr(), &callbacks, 0, 0)
+                (api.instantiate)(name.as_ptr(), CO_SIMULATION, guid.as_ptr(), resources.as_ptr(), callbacks, 0, 0)
             }
         };
 
-        eprintln!("    (a wrong GUID must be refused; an error message from the FMU is expected here)");
-        let wrong = instantiate(&cstr("{00000000-0000-0000-0000-000000000000}"));
-        if !wrong.is_null() {
+        // A wrong GUID must be refused. The FMU's error message is expected, so
+        // it is counted rather than printed, and the probe reports in one line.
+        let mut refusals: i32 = 0;
+        let quiet = CallbackFunctions {
+            logger: Some(packaging_logger_count),
+            component_environment: (&mut refusals as *mut i32).cast(),
+            ..callbacks
+        };
+        let wrong = instantiate(&cstr("{00000000-0000-0000-0000-000000000000}"), &quiet);
+        if wrong.is_null() {
+            eprintln!("    wrong-GUID probe passed: fmi2Instantiate refused it ({refusals} message(s) logged)");
+        } else {
             self.problems.push("fmi2Instantiate accepted a wrong GUID".into());
             // SAFETY: a live instance from fmi2Instantiate, freed once.
             unsafe { (api.free_instance)(wrong) };
         }
-        let c = instantiate(&cstr(&md.guid));
+        let c = instantiate(&cstr(&md.guid), &callbacks);
         if c.is_null() {
             self.problems.push(format!("fmi2Instantiate returned NULL for the XML's own GUID {}", md.guid));
             return;

@@ -22,3 +22,16 @@ void packaging_logger(void *env, const char *instance, int status, const char *c
     fprintf(stderr, "    [%s] fmi2%s %s: %s\n", instance ? instance : "?", status_name(status),
             category ? category : "", text);
 }
+
+/* The logger of the wrong-GUID probe, whose refusal is expected: it prints
+ * nothing and counts the messages in the int that env points to. */
+void packaging_logger_count(void *env, const char *instance, int status, const char *category,
+                            const char *message, ...) {
+    (void)instance;
+    (void)status;
+    (void)category;
+    (void)message;
+    if (env) {
+        ++*(int *)env;
+    }
+}

@@ -47,7 +47,10 @@ def parse_axis(text):
         parts = text.split(":")
         if len(parts) not in (3, 4) or (len(parts) == 4 and parts[3] not in ("log", "lin")):
             raise ValueError(f"axis {text!r}: expected lo:hi:n or lo:hi:n:log")
-        lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+        try:
+            lo, hi, n = float(parts[0]), float(parts[1]), int(parts[2])
+        except ValueError:
+            raise ValueError(f"axis {text!r}: lo and hi must be numbers and n an integer (lo:hi:n[:log])") from None
         if n < 1:
             raise ValueError(f"axis {text!r}: n must be >= 1")
         if n == 1:
@@ -55,7 +58,10 @@ def parse_axis(text):
         if len(parts) == 4 and parts[3] == "log":
             return [float(v) for v in np.geomspace(lo, hi, n)]
         return [float(v) for v in np.linspace(lo, hi, n)]
-    return [float(v) for v in text.split(",") if v.strip()]
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise ValueError(f"axis {text!r}: expected numbers a,b,c or lo:hi:n[:log]") from None
 
 
 def _dobs(dob):
@@ -399,8 +405,15 @@ def _range(values):
     return (min(values), max(values))
 
 
+class _Parser(argparse.ArgumentParser):
+    """An ArgumentParser whose usage errors are one line (no usage block), exit code 2."""
+
+    def error(self, message):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def build_parser():
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="python -m shaketable.sweep",
         description="Sweep specimens of the shaking table (ShakingTable.fmu + DobController.fmu) on Dask: "
                     "a table of the docs/metrics.md metrics per run and heat maps of the PSD deviation.",
@@ -447,8 +460,12 @@ def runs_from_args(a):
 
 
 def main(argv=None):
-    a = build_parser().parse_args(argv)
-    runs = runs_from_args(a)
+    parser = build_parser()
+    a = parser.parse_args(argv)
+    try:
+        runs = runs_from_args(a)
+    except ValueError as e:  # a bad axis, preset or duration: one line, as for argparse's own errors
+        parser.error(str(e))
     if a.dry_run:
         for r in runs:
             print(r.key)

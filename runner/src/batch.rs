@@ -24,16 +24,27 @@ pub struct Batch<'a> {
     pub specimen: Option<&'a Fmu>,
     pub settings: Settings,
     pub scenarios: Vec<Scenario>,
-    /// The scenario "vs bare" compares with.
-    pub baseline: Option<String>,
-    /// Scenarios whose CSV is not written (a baseline added only for the metrics).
-    pub no_csv_for: Vec<String>,
+    /// What "vs bare" compares with.
+    pub baselines: Baselines,
     pub out_dir: PathBuf,
     pub write_csv: bool,
     /// An external ground-motion record, or None for the built-in signal.
     pub reference: Option<Record>,
     pub jobs: usize,
     pub trace: bool,
+}
+
+/// What each scenario's "vs bare" metrics compare with.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Baselines {
+    /// Nothing (`run --no-baseline`).
+    None,
+    /// Each scenario's own: the same configuration with the specimen removed
+    /// (a scenario of the list when one has exactly that configuration, else an
+    /// extra run without CSV).
+    Derived,
+    /// The named scenario, for every scenario (a scenario file's `baseline`).
+    Named(String),
 }
 
 /// One finished scenario.
@@ -48,21 +59,27 @@ pub struct Outcome {
     pub psd_ref: Psd,
     pub metrics: Metrics,
     pub csv: Option<PathBuf>,
+    /// The outcome its "vs bare" metrics compare with.
+    pub baseline: Option<usize>,
 }
 
 /// Everything a batch produced.
 pub struct Results {
     pub outcomes: Vec<Outcome>,
+    /// The first scenario's baseline (the bare table of the figures).
     pub baseline: Option<usize>,
+    /// How the baselines were chosen.
+    pub baselines: Baselines,
     pub h: f64,
     pub steps: usize,
-    /// Welch segment length of every PSD (32768 at h = T_s).
+    /// Welch segment length used by every PSD: 32768 points at h = T_s, or the
+    /// whole record when it is shorter.
     pub nperseg: usize,
     pub wall: Duration,
 }
 
-/// A finished simulation and the CSV written for it.
-type RunResult = Result<(Recording, Option<PathBuf>)>;
+/// A finished simulation, the scenario as named from what ran, and its CSV.
+type RunResult = Result<(Recording, Scenario, Option<PathBuf>)>;
 
 struct Planned {
     scenario: Scenario,
@@ -86,13 +103,35 @@ fn progress_bar(total: u64) -> ProgressBar {
 pub fn run(b: &Batch) -> Result<Results> {
     let began = Instant::now();
     // Type everything first: a bad name fails here, before any simulation.
-    let planned: Vec<Planned> = b
-        .scenarios
-        .iter()
-        .map(|s| {
-            Ok(Planned { scenario: s.clone(), resolved: resolve(b.plant, b.controller, b.specimen, s, &b.settings)? })
-        })
-        .collect::<Result<_>>()?;
+    let plan = |s: &Scenario| -> Result<Planned> {
+        Ok(Planned { scenario: s.clone(), resolved: resolve(b.plant, b.controller, b.specimen, s, &b.settings)? })
+    };
+    let mut planned: Vec<Planned> = b.scenarios.iter().map(plan).collect::<Result<_>>()?;
+    let mut base_of: Vec<Option<usize>> = vec![None; planned.len()];
+    match &b.baselines {
+        Baselines::None => {}
+        Baselines::Named(name) => {
+            let i = planned
+                .iter()
+                .position(|p| &p.scenario.name == name)
+                .ok_or_else(|| anyhow!("the baseline {name:?} is not one of the scenarios"))?;
+            base_of.fill(Some(i));
+        }
+        Baselines::Derived => {
+            for i in 0..b.scenarios.len() {
+                let base = plan(&planned[i].scenario.baseline())?;
+                let j = match planned.iter().position(|p| same_configuration(&p.resolved, &base.resolved)) {
+                    Some(j) => j,
+                    None => {
+                        planned.push(base);
+                        base_of.push(Some(planned.len() - 1));
+                        planned.len() - 1
+                    }
+                };
+                base_of[i] = Some(j);
+            }
+        }
+    }
     let ts = planned[0].resolved.ts;
     if let Some(p) = planned.iter().find(|p| (p.resolved.ts - ts).abs() > 1e-15) {
         bail!(
@@ -135,12 +174,28 @@ pub fn run(b: &Batch) -> Result<Results> {
     let mut recs = Vec::with_capacity(planned.len());
     for (p, slot) in planned.into_iter().zip(slots) {
         let r = slot.into_inner().unwrap_or_else(|e| e.into_inner());
-        let (rec, csv) = r
+        let (rec, scenario, csv) = r
             .ok_or_else(|| anyhow!("scenario {:?} did not run", p.scenario.name))?
             .with_context(|| format!("scenario {:?}", p.scenario.name))?;
-        recs.push((p, rec, csv));
+        recs.push((Planned { scenario, resolved: p.resolved }, rec, csv));
     }
-    finish(recs, b.baseline.as_deref(), h, steps, metrics::nperseg(h, ts), began)
+    // The segment Welch actually uses: a record shorter than 32768 points at Ts is one segment.
+    let nperseg = metrics::nperseg(h, ts).min(steps);
+    let mut r = finish(recs, &base_of, h, steps, nperseg, began)?;
+    r.baselines = b.baselines.clone();
+    Ok(r)
+}
+
+/// Whether two resolved scenarios set the same values on every FMU, in any order.
+fn same_configuration(a: &Resolved, b: &Resolved) -> bool {
+    let sorted = |l: &[(u32, crate::fmu::Value)]| {
+        let mut v = l.to_vec();
+        v.sort_by_key(|(vr, _)| *vr);
+        v
+    };
+    sorted(&a.plant) == sorted(&b.plant)
+        && sorted(&a.controller) == sorted(&b.controller)
+        && sorted(&a.specimen) == sorted(&b.specimen)
 }
 
 fn run_one(
@@ -165,14 +220,25 @@ fn run_one(
         label: &p.scenario.name,
     };
     let rec = master::simulate(&setup, progress)?;
-    let csv = if b.write_csv && !b.no_csv_for.contains(&p.scenario.name) {
-        let path = b.out_dir.join(format!("{}.csv", p.scenario.name));
+    let mut scenario = p.scenario.clone();
+    if scenario.auto_name {
+        let (name, title, group) = crate::label::label(b.plant, &rec.settings);
+        (scenario.name, scenario.title) = (name, title);
+        if scenario.baseline_only {
+            scenario.name = format!("baseline-{}", scenario.name);
+            scenario.title = format!("{} (baseline)", scenario.title);
+        } else {
+            scenario.group = group;
+        }
+    }
+    let csv = if b.write_csv && !scenario.baseline_only {
+        let path = b.out_dir.join(format!("{}.csv", scenario.name));
         crate::csv::write(&path, &rec)?;
         Some(path)
     } else {
         None
     };
-    Ok((rec, csv))
+    Ok((rec, scenario, csv))
 }
 
 fn series(rec: &Recording, name: &str, steps: usize) -> Result<Vec<f64>> {
@@ -182,23 +248,21 @@ fn series(rec: &Recording, name: &str, steps: usize) -> Result<Vec<f64>> {
 
 fn finish(
     recs: Vec<(Planned, Recording, Option<PathBuf>)>,
-    baseline: Option<&str>,
+    base_of: &[Option<usize>],
     h: f64,
     steps: usize,
     nperseg: usize,
     began: Instant,
 ) -> Result<Results> {
     let fs = 1.0 / h;
-    let base_idx = baseline.and_then(|b| recs.iter().position(|(p, ..)| p.scenario.name == b));
-    let a_bare = match base_idx {
-        Some(i) => Some(series(&recs[i].1, "plant.table_acceleration", steps)?),
-        None => None,
-    };
+    let tables: Vec<Vec<f64>> =
+        recs.iter().map(|(_, rec, _)| series(rec, "plant.table_acceleration", steps)).collect::<Result<_>>()?;
     let mut outcomes = Vec::with_capacity(recs.len());
-    for (p, rec, csv) in recs {
-        let a_table = series(&rec, "plant.table_acceleration", steps)?;
+    for (i, (p, rec, csv)) in recs.into_iter().enumerate() {
+        let a_table = tables[i].clone();
         let a_ref = series(&rec, "controller.acceleration_reference_used", steps)?;
-        let metrics = metrics::compute(&a_table, &a_ref, a_bare.as_deref(), fs, nperseg);
+        let a_bare = base_of[i].map(|j| tables[j].as_slice());
+        let metrics = metrics::compute(&a_table, &a_ref, a_bare, fs, nperseg);
         outcomes.push(Outcome {
             psd_table: metrics::psd(&a_table, fs, nperseg),
             psd_ref: metrics::psd(&a_ref, fs, nperseg),
@@ -209,9 +273,11 @@ fn finish(
             a_ref,
             metrics,
             csv,
+            baseline: base_of[i],
         });
     }
-    Ok(Results { outcomes, baseline: base_idx, h, steps, nperseg, wall: began.elapsed() })
+    let baseline = base_of.first().copied().flatten();
+    Ok(Results { outcomes, baseline, baselines: Baselines::None, h, steps, nperseg, wall: began.elapsed() })
 }
 
 /// A DOB off/on pair of one group, with its benefit.
@@ -228,13 +294,15 @@ impl Pair<'_> {
     }
 }
 
-/// The groups that have one run without and one with the DOB, except the baseline's.
+/// The groups that have one run without and one with the DOB, except the
+/// groups made only of baselines (the bare table's).
 pub fn pairs(r: &Results) -> Vec<Pair<'_>> {
-    let base_group = r.baseline.map(|i| r.outcomes[i].scenario.group.as_str());
+    let is_base = |i: usize| r.outcomes.iter().any(|o| o.baseline == Some(i));
     let mut out: Vec<Pair> = Vec::new();
     for o in &r.outcomes {
         let g = o.scenario.group.as_str();
-        if Some(g) == base_group || out.iter().any(|p| p.group == g) {
+        let only_baselines = r.outcomes.iter().enumerate().all(|(i, x)| x.scenario.group != g || is_base(i));
+        if only_baselines || out.iter().any(|p| p.group == g) {
             continue;
         }
         let off = r.outcomes.iter().find(|x| x.scenario.group == g && !x.resolved.dob);

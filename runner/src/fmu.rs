@@ -261,6 +261,32 @@ impl Instance {
         self.check(status, || format!("setting value reference {vr} to {value}"))
     }
 
+    /// Reads one value back, typed like `like` (the type the variable was set with).
+    pub fn get(&self, vr: fmi2ValueReference, like: Value) -> Result<Value> {
+        let call = || format!("reading value reference {vr} back");
+        Ok(match like {
+            Value::Real(_) => {
+                let mut x = [0.0];
+                self.check(self.fmu.getReal(&[vr], &mut x), call)?;
+                Value::Real(x[0])
+            }
+            Value::Integer(_) | Value::Enumeration(_) => {
+                let mut i = [0];
+                self.check(self.fmu.getInteger(&[vr], &mut i), call)?;
+                if matches!(like, Value::Integer(_)) {
+                    Value::Integer(i[0])
+                } else {
+                    Value::Enumeration(i[0])
+                }
+            }
+            Value::Boolean(_) => {
+                let mut b = [fmi2False];
+                self.check(self.fmu.getBoolean(&[vr], &mut b), call)?;
+                Value::Boolean(b[0] != fmi2False)
+            }
+        })
+    }
+
     /// fmi2SetReal; `vrs` and `values` have the same length (the master's buffers).
     #[inline]
     pub fn set_real(&self, vrs: &[fmi2ValueReference], values: &[f64]) -> Result<()> {

@@ -12,6 +12,7 @@
 mod batch;
 mod csv;
 mod fmu;
+mod label;
 mod master;
 mod metrics;
 mod packaging;
@@ -22,7 +23,7 @@ mod scenario;
 mod spectra;
 
 use anyhow::{Context, Result};
-use batch::Batch;
+use batch::{Baselines, Batch};
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use fmi_rs::model_description::fmi2::VariableType;
 use fmu::Fmu;
@@ -86,18 +87,23 @@ struct Common {
     /// Output directory [default: out/paper or out/run]
     #[arg(long, value_name = "DIR")]
     out: Option<PathBuf>,
-    /// Ground-motion record fed as the reference: PEER .AT2 or a CSV of time, acceleration
-    /// (resampled to Ts by linear interpolation; controller.reference_source = external)
+    /// Ground-motion record fed as the reference: a PEER record (either header style, recognised by its
+    /// content) or a CSV of time, acceleration (resampled to Ts by linear interpolation;
+    /// controller.reference_source = external)
     #[arg(long, value_name = "PATH")]
     reference_file: Option<PathBuf>,
-    /// Units of the record's accelerations [default: g for .AT2, m/s2 for CSV]
+    /// Units of the record's accelerations [default: g for a PEER record, m/s2 for CSV]
     #[arg(long, value_enum, requires = "reference_file")]
     units: Option<Units>,
     /// A scenario file (TOML; format in runner/scenarios/paper.toml) instead of the built-in list
     #[arg(long, value_name = "FILE")]
     scenarios: Option<PathBuf>,
-    /// Do not write the per-scenario CSV files (about 40 MB each at 40 s)
+    /// Also write every exchanged signal of each scenario as CSV (FMPy's result format; about 44 MB per
+    /// scenario at 40 s, so off by default)
     #[arg(long)]
+    csv: bool,
+    /// No CSV files (the default; kept so older command lines still run)
+    #[arg(long, hide = true, conflicts_with = "csv")]
     no_csv: bool,
     /// Scenarios run in parallel [default: the number of cores]
     #[arg(long, value_name = "N")]
@@ -118,13 +124,15 @@ enum OnOff {
 
 #[derive(Args)]
 struct RunArgs {
-    /// What stands on the table: none, linear, degrading, 3.9, 6.6 or 13.2 (Hz)
+    /// What stands on the table: none; linear (the plant's own M_b, K_b, C_b); 3.9, 6.6, 13.2 (the
+    /// Table 1 specimens); degrading (6.55 → 3.86 Hz over 20–80 % of --duration); degrading-energy
+    /// (stiffness falls with dissipated energy); bouc_wen (hysteretic)
     #[arg(long, default_value = "none", conflicts_with = "scenarios")]
     specimen: Specimen,
     /// The disturbance observer (controller.dob_enabled)
     #[arg(long, value_enum, default_value = "on", conflicts_with = "scenarios")]
     dob: OnOff,
-    /// Skip the extra bare-table run that the "vs bare" metrics need
+    /// Skip the extra run without the specimen that the "vs bare" metrics need
     #[arg(long)]
     no_baseline: bool,
     /// The specimen is a third FMU, Specimen.fmu (from --fmu-dir); the plant gets
@@ -137,18 +145,38 @@ struct RunArgs {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        // --help and --version print as clap writes them; a usage error is one line.
+        Err(e) if !e.use_stderr() => e.exit(),
+        Err(e) => {
+            eprintln!("shaketable: error: {}", one_line(&e.render().to_string()));
+            return ExitCode::from(2);
+        }
+    };
     match real_main(&cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("shaketable: error: {e:#}");
+            eprintln!("shaketable: error: {}", one_line(&format!("{e:#}")));
             ExitCode::FAILURE
         }
     }
 }
 
+/// A message on one line: its lines joined, clap's "error:" prefix and its
+/// "For more information" hint dropped.
+fn one_line(msg: &str) -> String {
+    let lines = msg
+        .lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("For more information"))
+        .map(|l| l.strip_prefix("error:").unwrap_or(l).trim());
+    lines.collect::<Vec<_>>().join("; ")
+}
+
 fn real_main(cli: &Cli) -> Result<()> {
-    let with_specimen = matches!(&cli.command, Command::Run(a) if a.specimen_fmu);
+    let with_specimen =
+        matches!(&cli.command, Command::Run(a) if a.specimen_fmu) || matches!(cli.command, Command::Info);
     let (plant, controller, specimen) = load_fmus(cli, with_specimen)?;
     let specimen = specimen.as_ref();
     match &cli.command {
@@ -156,6 +184,10 @@ fn real_main(cli: &Cli) -> Result<()> {
             print!("{}", info(&plant));
             println!();
             print!("{}", info(&controller));
+            if let Some(s) = specimen {
+                println!();
+                print!("{}", info(s));
+            }
             Ok(())
         }
         Command::Paper(a) => batch_command(cli, &plant, &controller, None, &a.common, None),
@@ -174,33 +206,27 @@ fn load_fmus(cli: &Cli, with_specimen: bool) -> Result<(Fmu, Fmu, Option<Fmu>)> 
     Ok((plant, controller, specimen))
 }
 
-/// The scenarios, settings file and baseline for `paper` (run = None) or `run`.
-fn scenario_list(common: &Common, run: Option<&RunArgs>) -> Result<(ScenarioFile, Vec<String>)> {
-    if let Some(path) = &common.scenarios {
+/// The scenarios and their baselines for `paper` (run = None) or `run`.
+fn scenario_list(common: &Common, run: Option<&RunArgs>) -> Result<(ScenarioFile, Baselines)> {
+    let (file, no_baseline) = if let Some(path) = &common.scenarios {
         let text = std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
-        return Ok((ScenarioFile::parse(&text, &path.display().to_string())?, vec![]));
-    }
-    let Some(run) = run else { return Ok((ScenarioFile::paper(), vec![])) };
-    let sc = if run.specimen_fmu {
-        Scenario::specimen_fmu(run.dob == OnOff::On)
+        (ScenarioFile::parse(&text, &path.display().to_string())?, run.is_some_and(|r| r.no_baseline))
+    } else if let Some(run) = run {
+        let sc = if run.specimen_fmu {
+            Scenario::specimen_fmu(run.dob == OnOff::On)
+        } else {
+            Scenario::from_flags(run.specimen, run.dob == OnOff::On)
+        };
+        (ScenarioFile { scenarios: vec![sc], ..Default::default() }, run.no_baseline)
     } else {
-        Scenario::from_flags(run.specimen, run.dob == OnOff::On)
+        (ScenarioFile::paper(), false)
     };
-    let is_bare_dob = run.specimen == Specimen::None && run.dob == OnOff::On && !run.specimen_fmu;
-    let mut file = ScenarioFile { scenarios: vec![sc.clone()], ..Default::default() };
-    let mut no_csv_for = vec![];
-    if is_bare_dob {
-        file.baseline = Some(sc.name.clone());
-    } else if !run.no_baseline {
-        // "vs bare" needs the bare table under the same signal: run it too, without a CSV.
-        let mut bare = Scenario::from_flags(Specimen::None, true);
-        bare.name = "baseline-bare".into();
-        bare.title = "Bare table, DOB on (baseline)".into();
-        no_csv_for.push(bare.name.clone());
-        file.baseline = Some(bare.name.clone());
-        file.scenarios.push(bare);
-    }
-    Ok((file, no_csv_for))
+    let baselines = match (&file.baseline, no_baseline) {
+        (_, true) => Baselines::None,
+        (Some(name), false) => Baselines::Named(name.clone()),
+        (None, false) => Baselines::Derived,
+    };
+    Ok((file, baselines))
 }
 
 fn batch_command(
@@ -217,7 +243,7 @@ fn batch_command(
             anyhow::bail!("--set {a}: the specimen FMU is used only by `run --specimen-fmu`");
         }
     }
-    let (file, no_csv_for) = scenario_list(common, run)?;
+    let (file, baselines) = scenario_list(common, run)?;
     let record = common.reference_file.as_ref().map(|p| reference::read(p, common.units)).transpose()?;
     let duration = common.duration.or(file.duration).or(record.as_ref().map(|r| r.duration())).unwrap_or(40.0);
     let settings = Settings {
@@ -244,10 +270,9 @@ fn batch_command(
         specimen,
         settings,
         scenarios: file.scenarios,
-        baseline: file.baseline,
-        no_csv_for,
+        baselines,
         out_dir: out_dir.clone(),
-        write_csv: !common.no_csv,
+        write_csv: common.csv,
         reference: record,
         jobs: common.jobs.unwrap_or(cores),
         trace: cli.trace_fmi,
@@ -288,7 +313,8 @@ fn batch_command(
         results.wall.as_secs_f64(),
         sim
     );
-    let mut wrote = vec![format!("{csvs} CSV files"), "metrics.json".to_string()];
+    let csv_text = if b.write_csv { format!("{csvs} CSV files") } else { "no CSV (--csv writes every signal)".into() };
+    let mut wrote = vec![csv_text, "metrics.json".to_string()];
     if run.is_none() {
         wrote.push("report.md".into());
         wrote.push(format!("{} figures (SVG and PNG)", figures.len()));

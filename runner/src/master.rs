@@ -115,6 +115,37 @@ pub struct Recording {
     pub warnings: Vec<String>,
     /// Wall time of the stepping loop.
     pub wall: Duration,
+    /// What the FMUs report, after initialization, for the settings the run
+    /// is named by ([`READ_BACK`]): ("plant.K_b", value), ...
+    pub settings: Vec<(String, Value)>,
+}
+
+/// The settings read back from the FMUs after initialization: the run's name
+/// and title are made from these, not from what the command line asked for.
+pub const READ_BACK: [(&str, &str); 12] = [
+    ("plant", "specimen_model"),
+    ("plant", "M_b"),
+    ("plant", "K_b"),
+    ("plant", "C_b"),
+    ("plant", "K_b_end"),
+    ("plant", "degrading_mode"),
+    ("plant", "degrading_t_start"),
+    ("plant", "degrading_t_end"),
+    ("controller", "dob_enabled"),
+    ("controller", "A_I"),
+    ("controller", "V_I"),
+    ("controller", "B"),
+];
+
+fn read_back(plant: (&Fmu, &Instance), ctrl: (&Fmu, &Instance)) -> Result<Vec<(String, Value)>> {
+    READ_BACK
+        .iter()
+        .map(|&(side, name)| {
+            let (f, inst) = if side == "plant" { plant } else { ctrl };
+            let like = f.start_value(name)?;
+            Ok((format!("{side}.{name}"), inst.get(f.vr(name)?, like)?))
+        })
+        .collect()
 }
 
 impl Recording {
@@ -145,6 +176,7 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
         Some((f, params)) => Some(start(f, &format!("specimen[{}]", s.label), params, stop, s.trace)?),
         None => None,
     };
+    let settings = read_back((s.plant, &plant), (s.controller, &ctrl))?;
 
     // Value references once, buffers once: the loop below allocates nothing.
     let mut plant_names: Vec<&str> = PLANT_OUTPUTS.to_vec();
@@ -257,5 +289,5 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
     }
     let warnings =
         plant.warnings().into_iter().chain(ctrl.warnings()).chain(spec.iter().flat_map(|sp| sp.warnings())).collect();
-    Ok(Recording { time, columns, warnings, wall })
+    Ok(Recording { time, columns, warnings, wall, settings })
 }

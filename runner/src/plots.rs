@@ -362,13 +362,15 @@ pub fn write_all(dir: &Path, r: &Results) -> Result<Vec<(String, String)>> {
             })
             .collect(),
     });
+    // Each run against its own baseline (the same configuration without the specimen).
+    let base_of = |o: &Outcome| o.baseline.map_or(bare, |i| &r.outcomes[i]);
     for p in &prs {
         let title = p.off.scenario.specimen.map_or(p.group.to_owned(), |s| s.title());
         vs_bare.push(Panel {
             title: format!("{title} vs bare table"),
             lines: vec![
-                (deviation_curve(&p.off.psd_table, &bare.psd_table), OFF, "DOB off"),
-                (deviation_curve(&p.on.psd_table, &bare.psd_table), ON, "DOB on"),
+                (deviation_curve(&p.off.psd_table, &base_of(p.off).psd_table), OFF, "DOB off"),
+                (deviation_curve(&p.on.psd_table, &base_of(p.on).psd_table), ON, "DOB on"),
             ],
         });
         vs_ref.push(Panel {

@@ -1,7 +1,7 @@
 //! What a batch tells its reader: `metrics.json`, the terminal summary and
 //! `report.md`, all from the same numbers.
 
-use crate::batch::{pairs, Outcome, Results};
+use crate::batch::{pairs, Baselines, Outcome, Results};
 use crate::fmu::Fmu;
 use crate::metrics::psd;
 use crate::metrics::{Deviation, BAND, TOLERANCE_DB};
@@ -57,6 +57,7 @@ pub fn metrics_json(r: &Results, info: &RunInfo) -> Json {
                 "title": o.scenario.title,
                 "group": o.scenario.group,
                 "dob_enabled": o.resolved.dob,
+                "baseline": o.baseline.map(|i| r.outcomes[i].scenario.name.clone()),
                 "parameters": o.resolved.applied,
                 "vs_reference": dev_json(&m.vs_reference),
                 "nrmse_vs_reference": m.nrmse_vs_reference,
@@ -99,15 +100,16 @@ pub fn metrics_json(r: &Results, info: &RunInfo) -> Json {
             "specimen_fmu": info.specimen.map(fmu_json),
         },
         "method": {
-            "psd": format!("Welch, Hann window, {}-point segments (fewer if the record is shorter), 50 % overlap, constant detrend, density scaling, fs = 1/step", r.nperseg),
+            "psd": format!("Welch, Hann window, {}-point segments (the segment used: 32768 points at Ts, or the whole record when shorter), 50 % overlap, constant detrend, density scaling, fs = 1/step", r.nperseg),
             "nperseg": r.nperseg,
+            "df_hz": 1.0 / (r.nperseg as f64 * r.h),
             "band_hz": [BAND.0, BAND.1],
             "tolerance_db": TOLERANCE_DB,
             "deviation": "10 log10(P_table / P_ref) per bin in the band; P_ref = PSD of the reference (vs_reference) or of the bare table's acceleration (vs_bare)",
             "nrmse": "||a_table - a_ref|| / ||a_ref|| over the samples t_n = n h, n < steps",
             "signals": "a_table = plant.table_acceleration (true), a_ref = controller.acceleration_reference_used",
         },
-        "baseline": r.baseline.map(|i| r.outcomes[i].scenario.name.clone()),
+        "baseline": baseline_rule(r),
         "scenarios": scenarios,
         "dob_reduction": reductions,
         "at_specimen_frequency": estimates(r, info).iter().map(|e| json!({
@@ -312,13 +314,13 @@ fn m_t(info: &RunInfo) -> f64 {
 /// [`Estimate`] for every pair whose specimen has one natural frequency.
 pub fn estimates<'a>(r: &'a Results, info: &RunInfo) -> Vec<Estimate<'a>> {
     let fs = 1.0 / r.h;
-    let Some(bare) = r.baseline.map(|i| &r.outcomes[i]) else { return vec![] };
     let n = r.steps;
     let at = |bin: usize, x: &[f64], y: &[f64]| -> rustfft::num_complex::Complex<f64> {
         let (_, pxy) = csd(x, y, fs, r.nperseg);
         pxy[bin] / psd(x, fs, r.nperseg).psd[bin]
     };
     let sensitivity = |o: &Outcome, bin: usize| -> Option<f64> {
+        let bare = &r.outcomes[o.baseline?];
         let d = &o.rec.column("plant.specimen_force")?[..n];
         let diff: Vec<f64> = o.a_table.iter().zip(&bare.a_table).map(|(a, b)| a - b).collect();
         Some(at(bin, d, &diff).norm() * m_t(info))
@@ -530,6 +532,37 @@ fn specimen_13_2(r: &Results, info: &RunInfo) -> Option<String> {
     Some(s)
 }
 
+/// How the baselines were chosen, for metrics.json.
+fn baseline_rule(r: &Results) -> String {
+    match &r.baselines {
+        Baselines::None => "none (--no-baseline)".into(),
+        Baselines::Named(n) => format!("the scenario {n:?}, for every scenario (the scenario file's baseline)"),
+        Baselines::Derived => "its own baseline: the same configuration with the specimen removed (plant.specimen_model = none, every specimen setting dropped, controller settings unchanged)".into(),
+    }
+}
+
+/// The Baselines section of report.md: the rule, and each scenario's baseline with its settings.
+fn baselines_md(r: &Results) -> String {
+    let mut s = format!("\n## Baselines\n\n\"vs bare\" compares each scenario with {}.\n\n", baseline_rule(r));
+    if r.baselines == Baselines::None {
+        return s;
+    }
+    s += "| scenario | baseline |\n|---|---|\n";
+    for o in &r.outcomes {
+        let b = o.baseline.map_or("–".into(), |i| format!("`{}`", r.outcomes[i].scenario.name));
+        let _ = writeln!(s, "| `{}` | {b} |", o.scenario.name);
+    }
+    let mut bases: Vec<usize> = r.outcomes.iter().filter_map(|o| o.baseline).collect();
+    bases.sort_unstable();
+    bases.dedup();
+    s += "\nThe baselines ran with these settings (besides the FMUs' start values):\n\n";
+    for i in bases {
+        let o = &r.outcomes[i];
+        let _ = writeln!(s, "- `{}`: {}", o.scenario.name, o.resolved.applied.join(", "));
+    }
+    s
+}
+
 /// The contents of `report.md`. `figures` are (file stem, caption) pairs.
 pub fn report_md(r: &Results, info: &RunInfo, figures: &[(String, String)]) -> String {
     let mut s = String::from("# Shaking table with disturbance observer: co-simulation results\n\n");
@@ -564,6 +597,7 @@ pub fn report_md(r: &Results, info: &RunInfo, figures: &[(String, String)]) -> S
     for (k, v) in rows {
         let _ = writeln!(s, "- **{k}**: {v}");
     }
+    s += &baselines_md(r);
     s += "\n## Metrics\n\n";
     let _ = writeln!(
         s,
@@ -577,7 +611,7 @@ pub fn report_md(r: &Results, info: &RunInfo, figures: &[(String, String)]) -> S
           and its frequency; *RMS dB* is the root-mean-square deviation over the band's bins; *±3 dB* says whether \
           every bin is within the usual random-vibration control tolerance.\n";
     s += "- **vs reference**: P_ref is the PSD of the acceleration reference the controller used. \
-          **vs bare**: P_ref is the PSD of the bare table's acceleration under the same signal and preset (the paper's own comparison).\n";
+          **vs bare**: P_ref is the PSD of the baseline's acceleration under the same signal (the paper's own comparison; see Baselines).\n";
     s += "- **NRMSE** = ‖a_table − a_ref‖ / ‖a_ref‖ over the record, in the time domain, against the reference or the bare table's acceleration.\n";
     s += "- **DOB reduction** = worst |deviation vs bare| without the DOB minus with it; positive means the DOB brings the table closer to the bare table.\n";
     s += "- a_table is the plant's true `table_acceleration`; the reference is the controller output `acceleration_reference_used`.\n\n";

@@ -114,8 +114,12 @@ pub enum Specimen {
     Linear,
     /// A Table 1 specimen (docs/paper-reading.md#k_b): frequency label, K_b, C_b; M_b = 590 kg.
     Table1(&'static str, f64, f64),
-    /// 6.55 → 3.86 Hz between 8 and 32 s (docs/scenarios.md#the-degrading-specimen).
+    /// 6.55 → 3.86 Hz over 20–80 % of the run (8–32 s of 40 s; docs/scenarios.md#the-degrading-specimen).
     Degrading,
+    /// The plant's own specimen, losing stiffness with the energy it dissipates.
+    DegradingEnergy,
+    /// The plant's own specimen as a hysteretic Bouc–Wen spring.
+    BoucWen,
 }
 
 /// M_b of every Table 1 specimen, kg.
@@ -128,11 +132,17 @@ impl FromStr for Specimen {
         Ok(match s.trim().trim_end_matches("Hz").trim_end_matches("hz").trim() {
             "none" | "bare" => Specimen::None,
             "linear" => Specimen::Linear,
-            "degrading" => Specimen::Degrading,
+            "degrading" | "degrading-time" => Specimen::Degrading,
+            "degrading-energy" => Specimen::DegradingEnergy,
+            "bouc_wen" | "bouc-wen" => Specimen::BoucWen,
             "3.9" => Specimen::Table1("3.9", 3.47e5, 28.61),
             "6.6" => Specimen::Table1("6.6", 1.00e6, 48.71),
             "13.2" => Specimen::Table1("13.2", 4.06e6, 97.86),
-            _ => return Err(format!("unknown specimen {s:?}: use none, linear, degrading, 3.9, 6.6 or 13.2")),
+            _ => {
+                return Err(format!(
+                    "unknown specimen {s:?}: use none, linear, 3.9, 6.6, 13.2, degrading (in time), degrading-energy or bouc_wen"
+                ))
+            }
         })
     }
 }
@@ -144,6 +154,8 @@ impl Specimen {
             Specimen::None => "bare".into(),
             Specimen::Linear => "linear".into(),
             Specimen::Degrading => "degrading".into(),
+            Specimen::DegradingEnergy => "degrading-energy".into(),
+            Specimen::BoucWen => "bouc_wen".into(),
             Specimen::Table1(f, ..) => format!("{f}Hz"),
         }
     }
@@ -153,12 +165,14 @@ impl Specimen {
             Specimen::None => "Bare table".into(),
             Specimen::Linear => "Linear specimen".into(),
             Specimen::Degrading => "Degrading specimen 6.55 → 3.86 Hz".into(),
+            Specimen::DegradingEnergy => "Energy-degrading specimen".into(),
+            Specimen::BoucWen => "Bouc–Wen specimen".into(),
             Specimen::Table1(f, ..) => format!("{f} Hz specimen"),
         }
     }
 
-    /// The plant assignments this shorthand stands for.
-    pub fn assignments(&self) -> Vec<Assignment> {
+    /// The plant assignments this shorthand stands for in a run of `duration` s.
+    pub fn assignments(&self, duration: f64) -> Vec<Assignment> {
         let p = |n: &str, v: f64| Assignment::new(Side::Plant, n, format!("{v:?}"));
         let model = |m: &str| Assignment::new(Side::Plant, "specimen_model", m);
         match *self {
@@ -172,11 +186,16 @@ impl Specimen {
                     p("M_b", M_B),
                     p("K_b", k(6.55)),
                     p("K_b_end", k(3.86)),
-                    p("degrading_t_start", 8.0),
-                    p("degrading_t_end", 32.0),
+                    // 20 % and 80 % of the run: 8 and 32 s of the paper's 40 s.
+                    p("degrading_t_start", duration / 5.0),
+                    p("degrading_t_end", duration * 4.0 / 5.0),
                     p("C_b", 48.71),
                 ]
             }
+            Specimen::DegradingEnergy => {
+                vec![model("degrading"), Assignment::new(Side::Plant, "degrading_mode", "energy")]
+            }
+            Specimen::BoucWen => vec![model("bouc_wen")],
         }
     }
 }
@@ -195,6 +214,21 @@ pub struct Scenario {
     /// The specimen is the third FMU (Specimen.fmu); the plant gets
     /// `specimen_model = external`.
     pub specimen_fmu: bool,
+    /// Named after the settings the FMUs report once initialized (the `run`
+    /// flags' scenarios), rather than by a scenario file.
+    pub auto_name: bool,
+    /// A baseline: every specimen setting, of the scenario and of --set, is dropped.
+    pub baseline_only: bool,
+}
+
+/// Whether a plant variable describes the specimen (dropped from a baseline).
+pub fn is_specimen_variable(name: &str) -> bool {
+    matches!(name, "specimen_model" | "M_b" | "K_b" | "C_b" | "K_b_end" | "specimen_force_external")
+        || ["degrading_", "damage_", "bouc_wen_"].iter().any(|p| name.starts_with(p))
+}
+
+fn is_specimen_setting(a: &Assignment) -> bool {
+    a.side == Side::Specimen || (a.side == Side::Plant && is_specimen_variable(&a.name))
 }
 
 impl Scenario {
@@ -210,6 +244,24 @@ impl Scenario {
             dob: Some(dob),
             sets: Vec::new(),
             specimen_fmu: false,
+            auto_name: true,
+            baseline_only: false,
+        }
+    }
+
+    /// The same configuration with the specimen removed: the bare table, the
+    /// same controller settings, no specimen setting (docs/scenarios.md#the-baseline).
+    pub fn baseline(&self) -> Scenario {
+        Scenario {
+            name: format!("baseline-{}", self.name),
+            title: format!("Bare table (baseline of {})", self.name),
+            group: "baseline".into(),
+            specimen: Some(Specimen::None),
+            dob: self.dob,
+            sets: self.sets.iter().filter(|a| !is_specimen_setting(a)).cloned().collect(),
+            specimen_fmu: false,
+            auto_name: true,
+            baseline_only: true,
         }
     }
 
@@ -225,6 +277,8 @@ impl Scenario {
             dob: Some(dob),
             sets: Vec::new(),
             specimen_fmu: true,
+            auto_name: true,
+            baseline_only: false,
         }
     }
 }
@@ -314,6 +368,8 @@ impl ScenarioFile {
                 dob: e.dob,
                 sets,
                 specimen_fmu: false,
+                auto_name: false,
+                baseline_only: false,
             });
         }
         if scenarios.is_empty() {
@@ -415,6 +471,36 @@ impl Builder<'_> {
         Ok(())
     }
 
+    fn plant_value(&self, name: &str) -> Result<Value> {
+        let vr = self.plant.vr(name)?;
+        match self.out.plant.iter().find(|(v, _)| *v == vr) {
+            Some(&(_, value)) => Ok(value),
+            None => self.plant.start_value(name),
+        }
+    }
+
+    /// A time-degrading specimen must degrade within the run: a window that
+    /// ends after it would give the numbers of a linear specimen, quietly.
+    fn check_degrading_window(&self, duration: f64) -> Result<()> {
+        let (_, degrading) = self.plant.parse_value("specimen_model", "degrading")?;
+        let (_, time) = self.plant.parse_value("degrading_mode", "time")?;
+        if self.plant_value("specimen_model")? != degrading || self.plant_value("degrading_mode")? != time {
+            return Ok(());
+        }
+        let (Value::Real(t0), Value::Real(t1)) =
+            (self.plant_value("degrading_t_start")?, self.plant_value("degrading_t_end")?)
+        else {
+            bail!("plant.degrading_t_start and degrading_t_end must be reals");
+        };
+        if t1 > duration {
+            bail!(
+                "the degrading window plant.degrading_t_start = {t0} s .. degrading_t_end = {t1} s ends after the run's \
+                 {duration} s: set a window inside the run (--set plant.degrading_t_end=...) or a longer --duration"
+            );
+        }
+        Ok(())
+    }
+
     fn controller_value(&self, name: &str) -> Result<Value> {
         let vr = self.ctrl.vr(name)?;
         match self.out.controller.iter().find(|(v, _)| *v == vr) {
@@ -456,7 +542,7 @@ pub fn resolve(plant: &Fmu, ctrl: &Fmu, specimen: Option<&Fmu>, sc: &Scenario, s
             b.set(&c("reference_seed", seed.to_string()))?;
         }
     }
-    for a in sc.specimen.map(|s| s.assignments()).unwrap_or_default() {
+    for a in sc.specimen.map(|s| s.assignments(st.duration)).unwrap_or_default() {
         b.set(&a)?;
     }
     if sc.specimen_fmu {
@@ -466,9 +552,12 @@ pub fn resolve(plant: &Fmu, ctrl: &Fmu, specimen: Option<&Fmu>, sc: &Scenario, s
         b.set(&c("dob_enabled", dob.to_string()))?;
     }
     let has_specimen = b.specimen.is_some();
-    for a in sc.sets.iter().chain(&st.sets).filter(|a| a.side != Side::Specimen || has_specimen) {
+    let keep =
+        |a: &&Assignment| (a.side != Side::Specimen || has_specimen) && !(sc.baseline_only && is_specimen_setting(a));
+    for a in sc.sets.iter().chain(&st.sets).filter(keep) {
         b.set(a).with_context(|| format!("scenario {:?}", sc.name))?;
     }
+    b.check_degrading_window(st.duration).with_context(|| format!("scenario {:?}", sc.name))?;
     b.out.dob = matches!(b.controller_value("dob_enabled")?, Value::Boolean(true));
     b.out.ts = match b.controller_value("Ts")? {
         Value::Real(ts) if ts > 0.0 => ts,
@@ -506,18 +595,43 @@ mod tests {
         assert_eq!("6.6Hz".parse::<Specimen>().unwrap().key(), "6.6Hz");
         assert_eq!("bare".parse::<Specimen>().unwrap(), Specimen::None);
         assert!("7".parse::<Specimen>().is_err());
-        let d = Specimen::Degrading.assignments();
+        let d = Specimen::Degrading.assignments(40.0);
         let kb: f64 = d.iter().find(|a| a.name == "K_b").unwrap().value.parse().unwrap();
         let kb_end: f64 = d.iter().find(|a| a.name == "K_b_end").unwrap().value.parse().unwrap();
         assert!(((kb / M_B).sqrt() / (2.0 * PI) - 6.55).abs() < 1e-12);
         assert!(((kb_end / M_B).sqrt() / (2.0 * PI) - 3.86).abs() < 1e-12);
+        // The window is 20–80 % of the run: exactly 8 and 32 s at 40 s, 1 and 4 s at 5 s.
+        let at = |d: &[Assignment], n: &str| d.iter().find(|a| a.name == n).unwrap().value.clone();
+        assert_eq!((at(&d, "degrading_t_start"), at(&d, "degrading_t_end")), ("8.0".into(), "32.0".into()));
+        let d = Specimen::Degrading.assignments(5.0);
+        assert_eq!((at(&d, "degrading_t_start"), at(&d, "degrading_t_end")), ("1.0".into(), "4.0".into()));
+        assert_eq!("bouc_wen".parse::<Specimen>().unwrap(), Specimen::BoucWen);
+        assert_eq!("degrading-energy".parse::<Specimen>().unwrap().key(), "degrading-energy");
+    }
+
+    #[test]
+    fn a_baseline_drops_every_specimen_setting_and_keeps_the_rest() {
+        let mut s = Scenario::from_flags(Specimen::Linear, false);
+        s.sets = vec![
+            Assignment::new(Side::Plant, "specimen_model", "bouc_wen"),
+            Assignment::new(Side::Plant, "bouc_wen_alpha", "0.2"),
+            Assignment::new(Side::Plant, "K_j", "4e8"),
+            Assignment::new(Side::Controller, "dob_enabled", "true"),
+            Assignment::new(Side::Specimen, "k_1", "2e6"),
+        ];
+        let b = s.baseline();
+        assert_eq!(b.specimen, Some(Specimen::None));
+        assert_eq!(b.dob, Some(false));
+        let names: Vec<&str> = b.sets.iter().map(|a| a.name.as_str()).collect();
+        assert_eq!(names, ["K_j", "dob_enabled"]);
+        assert!(b.baseline_only && !b.specimen_fmu);
     }
 
     #[test]
     fn the_paper_list_parses() {
         let f = ScenarioFile::parse(PAPER_TOML, "paper.toml").unwrap();
         assert_eq!(f.scenarios.len(), 10);
-        assert_eq!(f.baseline.as_deref(), Some("bare"));
+        assert_eq!(f.baseline, None, "each scenario has its own baseline");
         assert_eq!(f.preset, Some(Preset::Tuned));
         let groups: Vec<&str> = f.scenarios.iter().map(|s| s.group.as_str()).collect();
         assert_eq!(groups.iter().filter(|g| **g == "13.2Hz").count(), 2);

@@ -69,7 +69,7 @@ fn metrics(dir: &Path) -> serde_json::Value {
 #[test]
 fn a_short_bare_run_writes_fmpy_csv_and_metrics() {
     let dir = tmp("bare");
-    let stdout = ok(&["run", "--duration", "2", "--out", dir.to_str().unwrap()]);
+    let stdout = ok(&["run", "--duration", "2", "--csv", "--out", dir.to_str().unwrap()]);
     assert!(stdout.contains("bare-dob"), "{stdout}");
     let (header, cols) = read_csv(&dir.join("bare-dob.csv"));
     assert!(header.starts_with("\"time\",\"plant.piston_displacement\","), "{header}");
@@ -135,7 +135,7 @@ fn an_at2_record_is_resampled_and_fed_to_the_controller() {
     }
     let at2 = dir.join("test.AT2");
     std::fs::write(&at2, text).unwrap();
-    ok(&["run", "--reference-file", at2.to_str().unwrap(), "--no-baseline", "--out", dir.to_str().unwrap()]);
+    ok(&["run", "--reference-file", at2.to_str().unwrap(), "--no-baseline", "--csv", "--out", dir.to_str().unwrap()]);
     let (_, cols) = read_csv(&dir.join("bare-dob.csv"));
     let t = col(&cols, "time");
     let used = col(&cols, "controller.acceleration_reference_used");
@@ -196,4 +196,118 @@ fn info_lists_both_fmus_variables() {
     ] {
         assert!(stdout.contains(s), "info does not mention {s}");
     }
+}
+
+/// stderr of a failed run: exactly one line, and the exit code.
+fn one_line_error(args: &[&str]) -> (String, Option<i32>) {
+    let out = shaketable(args);
+    assert!(!out.status.success(), "shaketable {args:?} succeeded");
+    let err = String::from_utf8_lossy(&out.stderr).trim().to_owned();
+    assert_eq!(err.lines().count(), 1, "shaketable {args:?}: not one line:\n{err}");
+    (err, out.status.code())
+}
+
+fn scenario<'a>(m: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
+    m["scenarios"].as_array().unwrap().iter().find(|s| s["name"] == name).unwrap_or_else(|| panic!("no {name}: {m}"))
+}
+
+fn params(s: &serde_json::Value) -> Vec<String> {
+    s["parameters"].as_array().unwrap().iter().map(|p| p.as_str().unwrap().to_owned()).collect()
+}
+
+/// Regression (issue 12): `--set plant.specimen_model=bouc_wen` also reached the
+/// baseline, which was then compared with itself (+0.00 dB).
+#[test]
+fn the_baseline_is_the_same_configuration_without_the_specimen() {
+    let dir = tmp("baseline");
+    let d = dir.to_str().unwrap();
+    ok(&["run", "--specimen", "linear", "--set", "plant.specimen_model=bouc_wen", "--duration", "4", "--out", d]);
+    let m = metrics(&dir);
+    let s = scenario(&m, "bouc_wen-dob");
+    assert_eq!(s["baseline"], "baseline-bare-dob");
+    let base = params(scenario(&m, "baseline-bare-dob"));
+    assert!(base.contains(&"plant.specimen_model = none (1)".to_owned()), "{base:?}");
+    assert!(base.iter().all(|p| !p.contains("bouc_wen") && !p.contains("K_b")), "{base:?}");
+    // A yielding specimen changes the table's spectrum; compared with itself it would be exactly 0.
+    assert!(s["vs_bare"]["max_abs_db"].as_f64().unwrap() > 0.1, "{}", s["vs_bare"]);
+    // The name says what ran: the DOB was switched off by --set, and so was the baseline's.
+    ok(&[
+        "run",
+        "--specimen",
+        "6.6",
+        "--dob",
+        "on",
+        "--set",
+        "controller.dob_enabled=false",
+        "--duration",
+        "2",
+        "--out",
+        d,
+    ]);
+    let m = metrics(&dir);
+    let s = scenario(&m, "6.6Hz-nodob");
+    assert_eq!((s["dob_enabled"].clone(), s["baseline"].clone()), (false.into(), "baseline-bare-nodob".into()));
+    assert_eq!(scenario(&m, "baseline-bare-nodob")["dob_enabled"], false);
+}
+
+#[test]
+fn every_specimen_of_the_plant_is_reachable_and_the_window_follows_the_duration() {
+    let dir = tmp("specimens");
+    let d = dir.to_str().unwrap();
+    for (flag, name) in [("bouc_wen", "bouc_wen-dob"), ("degrading-energy", "degrading-energy-dob")] {
+        ok(&["run", "--specimen", flag, "--duration", "1", "--no-baseline", "--out", d]);
+        assert_eq!(metrics(&dir)["scenarios"][0]["name"], name);
+    }
+    // The degrading window is 20–80 % of the run: 1–4 s of 5 s (8–32 s of 40 s).
+    ok(&["run", "--specimen", "degrading", "--duration", "5", "--no-baseline", "--out", d]);
+    let p = params(&metrics(&dir)["scenarios"][0]);
+    assert!(p.contains(&"plant.degrading_t_start = 1.0".to_owned()), "{p:?}");
+    assert!(p.contains(&"plant.degrading_t_end = 4.0".to_owned()), "{p:?}");
+    // A window that ends after the run is refused, not run as a linear specimen.
+    let (err, code) = one_line_error(&[
+        "run",
+        "--specimen",
+        "degrading",
+        "--set",
+        "plant.degrading_t_end=32",
+        "--duration",
+        "5",
+        "--out",
+        d,
+    ]);
+    assert!(err.contains("degrading_t_end = 32 s") && code == Some(1), "{err}");
+}
+
+/// Regression (issue 12): below 6.55 s metrics.json said 32768 while Welch used the whole record.
+#[test]
+fn metrics_report_the_welch_segment_used_and_no_csv_is_written_by_default() {
+    let dir = tmp("nperseg");
+    ok(&["run", "--duration", "2", "--out", dir.to_str().unwrap()]);
+    let m = metrics(&dir);
+    // 2 s at 0.2 ms: 10 000 points, one segment, Δf = 1/(10 000 · 0.2 ms) = 0.5 Hz.
+    assert_eq!(m["method"]["nperseg"], 10_000);
+    assert!((m["method"]["df_hz"].as_f64().unwrap() - 0.5).abs() < 1e-12);
+    let csvs =
+        std::fs::read_dir(&dir).unwrap().filter(|e| e.as_ref().unwrap().path().extension() == Some("csv".as_ref()));
+    assert_eq!(csvs.count(), 0, "CSV output is opt-in (--csv)");
+}
+
+#[test]
+fn command_line_errors_are_one_line_with_a_non_zero_exit_code() {
+    let out = tmp("errors");
+    let o = out.to_str().unwrap();
+    let (err, code) = one_line_error(&["run", "--preset", "papr"]);
+    assert!(err.contains("papr") && err.contains("tuned, paper") && code == Some(2), "{err}");
+    let (err, code) = one_line_error(&["run", "--specimen", "7"]);
+    assert!(err.contains("bouc_wen") && code == Some(2), "{err}");
+    let (err, code) = one_line_error(&["run", "--duration", "0.0002", "--out", o]);
+    assert!(err.contains("--duration") && code == Some(1), "{err}");
+    let (err, _) = one_line_error(&["run", "--duration", "2", "--set", "plant.K_bb=1e6", "--out", o]);
+    assert!(err.contains("K_bb"), "{err}");
+}
+
+#[test]
+fn info_lists_all_three_fmus() {
+    let stdout = ok(&["info"]);
+    assert!(stdout.contains("Specimen (Specimen)") && stdout.contains("storey_model"), "{stdout}");
 }

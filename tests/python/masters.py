@@ -66,7 +66,7 @@ def run_runner(exe, fmu_dir, args, out_dir):
 
     Columns: {"time": ..., "plant.table_acceleration": ..., ...} from the one CSV written.
     """
-    cmd = [str(exe), "--no-build", "--fmu-dir", str(fmu_dir), "run", *args, "--no-baseline", "--jobs", "1",
+    cmd = [str(exe), "--no-build", "--fmu-dir", str(fmu_dir), "run", *args, "--no-baseline", "--csv", "--jobs", "1",
            "--out", str(out_dir)]
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=600)
     if r.returncode != 0:

@@ -1,0 +1,40 @@
+"""What the command-line tools print when something is wrong, or expected to be refused.
+
+Every error of `python -m shaketable.sweep` is one line on stderr with exit code 2 (the runner's are tested in
+runner/tests/cli.rs), and packaging's wrong-GUID probe reports in one line that it passed rather than printing
+the FMU's refusal, which reads as a failure.
+"""
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.parametrize("args, says", [
+    (["--freq", "1:20:bad"], "1:20:bad"),
+    (["--preset", "papr"], "papr"),
+    (["--duration", "5"], "shorter than one 32768-point Welch segment"),
+    (["--duration", "abc"], "--duration"),
+    (["--mass-ratio", "0.1,x"], "0.1,x"),
+])
+def test_sweep_errors_are_one_line(tmp_path, args, says):
+    r = subprocess.run([sys.executable, "-m", "shaketable.sweep", *args, "--out", str(tmp_path), "--dry-run"],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    lines = r.stderr.strip().splitlines()
+    assert len(lines) == 1 and says in lines[0] and "Traceback" not in r.stderr, r.stderr
+
+
+def test_packaging_reports_the_wrong_guid_probe_in_one_line(plant_fmu):
+    exe = ROOT / "target" / "release" / "packaging"
+    if not exe.is_file():
+        pytest.fail(f"{exe} is missing: run `cargo run --release -p packaging` first", pytrace=False)
+    r = subprocess.run([str(exe)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-3000:]
+    passed = [l for l in r.stderr.splitlines() if "wrong-GUID probe passed" in l]
+    assert len(passed) == 3, r.stderr  # one per FMU
+    assert "fmi2Error" not in r.stderr and "does not match" not in r.stderr, r.stderr

@@ -4,6 +4,10 @@
 A source folder is ssp/<Name>/ with a SystemStructure.ssd. The archive holds:
 - every file of the folder (SystemStructure.ssd, any .ssv/.ssm/.ssb it refers to),
   at the same relative path;
+- `parameters.ssv`: every component's ParameterBindings as one parameter set with
+  names "component.variable", the form fmpy's `read_ssv` reads and its
+  `simulate_ssp(..., parameter_set=...)` applies (fmpy does not apply the
+  bindings themselves);
 - for each Component (in the system and in nested systems) whose `source` is not
   a file of the folder, the FMU of that name from the FMU directory (default
   target/fmu/, built by `cargo run --release -p packaging`), stored at `source`
@@ -27,6 +31,8 @@ HERE = pathlib.Path(__file__).resolve().parent
 ROOT = HERE.parent
 SSD = "SystemStructure.ssd"
 NS_SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
+NS_SSV = "http://ssp-standard.org/SSP1/SystemStructureParameterValues"
+PARAMETERS = "parameters.ssv"
 # A fixed timestamp (the earliest a zip can hold) makes the archive reproducible.
 EPOCH = (1980, 1, 1, 0, 0, 0)
 
@@ -65,6 +71,26 @@ def referenced_files(ssd_path):
     return components, others
 
 
+def qualified_parameter_set(ssd_path):
+    """The bytes of PARAMETERS: each top-level component's inline bindings, named "component.variable"."""
+    root = ET.parse(ssd_path).getroot()
+    ET.register_namespace("ssv", NS_SSV)
+    out = ET.Element(f"{{{NS_SSV}}}ParameterSet", {"version": "1.0", "name": "default"})
+    params = ET.SubElement(out, f"{{{NS_SSV}}}Parameters")
+    system = root.find(f"{{{NS_SSD}}}System")
+    for c in system.iter(f"{{{NS_SSD}}}Component"):
+        for p in c.iter(f"{{{NS_SSV}}}Parameter"):
+            b = p.find(f"{{{NS_SSV}}}Boolean")
+            if b is not None and b.get("value") != "true":
+                # fmpy 0.3.32 sets a Boolean to `value != 0.0`: the text "false" would arrive as true.
+                raise BuildError(f"{ssd_path}: {c.get('name')}.{p.get('name')} = {b.get('value')}: fmpy would "
+                                 f"apply a false Boolean as true; bind only true Booleans")
+            q = ET.SubElement(params, f"{{{NS_SSV}}}Parameter", {"name": f"{c.get('name')}.{p.get('name')}"})
+            q.extend(list(p))
+    ET.indent(out)
+    return ET.tostring(out, encoding="UTF-8", xml_declaration=True) + b"\n"
+
+
 def build_one(folder, fmu_dir, out_dir):
     """Writes out_dir/<folder name>.ssp; returns its path and the archive's entries."""
     ssd_path = folder / SSD
@@ -86,7 +112,9 @@ def build_one(folder, fmu_dir, out_dir):
                 f"(build the FMUs with `cargo run --release -p packaging`)"
             )
         entries[s] = fmu
-    out_dir.mkdir(parents=True, exist_ok=True)
+    if PARAMETERS in entries:
+        raise BuildError(f"{folder / PARAMETERS}: this name is written by build.py; rename the file")
+    entries[PARAMETERS] = qualified_parameter_set(ssd_path)
     out = out_dir / f"{folder.name}.ssp"
     tmp = out.with_suffix(".ssp.tmp")
     with zipfile.ZipFile(tmp, "w") as z:
@@ -95,7 +123,8 @@ def build_one(folder, fmu_dir, out_dir):
             info = zipfile.ZipInfo(name, date_time=EPOCH)
             info.external_attr = 0o644 << 16
             info.compress_type = zipfile.ZIP_STORED if name.endswith(".fmu") else zipfile.ZIP_DEFLATED
-            z.writestr(info, entries[name].read_bytes())
+            data = entries[name]
+            z.writestr(info, data if isinstance(data, bytes) else data.read_bytes())
     tmp.replace(out)
     return out, sorted(entries)
 

@@ -1,21 +1,129 @@
-"""The README's FMPy examples run as written (with shorter stop times)."""
+"""Every code block of README.md and of the sub-READMEs runs, as written or with a shorter duration.
+
+Python blocks are executed (stop times shortened, outputs into a temporary directory). Shell blocks are split
+into commands; each command must match one of RULES below, which either runs it (the runner with a 2 s
+duration, packaging, the SSP build, the sweep's planner) or names why it is not run here (it is this test
+suite itself, or takes minutes) and checks that what it calls exists. A command no rule knows fails the test,
+so a new README command cannot go untested.
+"""
 
 import math
+import os
 import re
+import shlex
+import subprocess
+import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[2]
+READMES = ["README.md", "runner/README.md", "python/README.md", "ssp/README.md", "bench/README.md",
+           "conformance/README.md"] + sorted(str(p.relative_to(ROOT)) for p in (ROOT / "docs").glob("*.md"))
+RUNNER = ROOT / "target" / "release" / "shaketable"
+RECORD = ROOT / "runner" / "tests" / "data" / "peer-nga-header.AT2"
 
 
-def _block(heading):
-    text = (ROOT / "README.md").read_text()
-    section = text.split(heading, 1)[1]
-    return re.search(r"```python\n(.*?)```", section, re.S).group(1)
+def blocks(lang):
+    """(file, index, code) of every ```lang block."""
+    out = []
+    for f in READMES:
+        for i, code in enumerate(re.findall(rf"```{lang}\n(.*?)```", (ROOT / f).read_text(), re.S)):
+            out.append((f, i, code))
+    return out
 
 
-def test_closed_loop_example_runs(monkeypatch, plant_fmu, controller_fmu):
-    code = _block("## Closed loop in FMPy")
-    assert "int(40 / h)" in code
+def commands(code):
+    """The commands of a shell block: continuation lines joined, comments and blank lines dropped."""
+    text = code.replace("\\\n", " ")
+    return [c.split(" #")[0].strip() for c in text.splitlines() if c.strip() and not c.lstrip().startswith("#")]
+
+
+def run(argv, **kw):
+    r = subprocess.run(argv, cwd=ROOT, capture_output=True, text=True, timeout=600, **kw)
+    assert r.returncode == 0, f"{' '.join(map(str, argv))} failed:\n{r.stderr[-3000:]}"
+    return r
+
+
+def runner(args, tmp):
+    """`shaketable ARGS` through the built binary (what `cargo run --release --` runs), 2 s, into tmp."""
+    if not RUNNER.is_file():
+        pytest.fail(f"{RUNNER} is missing: cargo build --release -p shaketable", pytrace=False)
+    args = [str(RECORD) if a == "record.AT2" else a for a in args]
+    if args and args[0] in ("paper", "run"):
+        for opt in ("--out", "--duration"):
+            if opt in args:
+                i = args.index(opt)
+                del args[i:i + 2]
+        args += ["--duration", "2", "--out", str(tmp / "out")]
+    run([str(RUNNER), "--no-build", *args])
+
+
+def not_run(why, *paths):
+    """A command left to its own run: what it needs must exist."""
+    for p in paths:
+        f = ROOT / p
+        assert f.exists(), f"{p} is named by a README but missing ({why})"
+        if f.suffix == ".sh":
+            assert os.access(f, os.X_OK), f"{p} is not executable"
+            run(["bash", "-n", str(f)])
+
+
+RULES = [
+    (r"cargo run --release -- (.*)", lambda m, t: runner(shlex.split(m[1]), t)),
+    (r"shaketable (.*)", lambda m, t: runner(shlex.split(m[1]), t)),
+    (r"cargo run --release -p packaging", lambda m, t: run([str(ROOT / "target" / "release" / "packaging")])),
+    (r"cargo install --path runner", lambda m, t: not_run("it compiles the runner again, minutes",
+                                                           "runner/Cargo.toml")),
+    (r"tests/run\.sh", lambda m, t: not_run("it is this test suite", "tests/run.sh")),
+    (r"bench/run\.sh", lambda m, t: not_run("about 9 minutes", "bench/run.sh")),
+    (r"cargo bench -p bench", lambda m, t: not_run("criterion, minutes", "bench/benches/fmi.rs")),
+    (r"bench/instructions\.sh", lambda m, t: not_run("callgrind, minutes", "bench/instructions.sh")),
+    (r"\.venv/bin/python bench/fmpy_overhead\.py", lambda m, t: not_run("minutes", "bench/fmpy_overhead.py")),
+    (r"python3 bench/summarize\.py", lambda m, t: not_run("it summarises bench/run.sh's results",
+                                                          "bench/summarize.py")),
+    (r"python -m pip install -e \./python", lambda m, t: not_run("it changes the environment; "
+                                                                "tests/setup-python.sh does it", "python/pyproject.toml")),
+    (r"python3 ssp/build\.py", lambda m, t: run([sys.executable, "ssp/build.py"])),
+    (r"\.venv/bin/python -m shaketable\.sweep (.*)",
+     lambda m, t: run([sys.executable, "-m", "shaketable.sweep", *shlex.split(m[1]), "--dry-run"])),
+]
+
+
+SHELL = [(f, i, c) for lang in ("sh", "console") for f, i, code in blocks(lang) for c in commands(code)]
+
+
+@pytest.mark.parametrize("readme, index, command", SHELL, ids=[f"{f}:{c[:40]}" for f, _, c in SHELL])
+def test_shell_commands_run(readme, index, command, tmp_path, plant_fmu):
+    for pattern, action in RULES:
+        m = re.fullmatch(pattern, command)
+        if m:
+            action(m, tmp_path)
+            return
+    pytest.fail(f"{readme}: no rule of tests/python/test_readme.py knows {command!r}")
+
+
+def test_every_python_block_is_run_somewhere():
+    known = {("README.md", 0), ("README.md", 1), ("python/README.md", 0),  # here
+             ("ssp/README.md", 0), ("ssp/README.md", 1), ("ssp/README.md", 2)}  # tests/python/test_ssp.py
+    assert {(f, i) for f, i, _ in blocks("python")} == known
+
+
+def _python(readme, index):
+    return next(c for f, i, c in blocks("python") if (f, i) == (readme, index))
+
+
+def test_fmpy_simulate_examples_run(monkeypatch, plant_fmu, controller_fmu):
+    monkeypatch.chdir(ROOT)
+    env = {}
+    exec(_python("README.md", 0).replace("stop_time=40", "stop_time=1"), env)
+    assert len(env["ref"]) > 1000 and len(env["res"]) > 10
+    assert env["res"]["time"][-1] == 2.0  # the plant ran to its stop time
+
+
+def test_closed_loop_example_runs_with_any_start_value_type(monkeypatch, plant_fmu, controller_fmu):
+    code = _python("README.md", 1)
+    assert "int(40 / h)" in code and "K_b=3.47e5" in code and "dob_enabled=True" in code
     monkeypatch.chdir(ROOT)
     env = {}
     exec(code.replace("int(40 / h)", "int(0.5 / h)"), env)
@@ -25,11 +133,19 @@ def test_closed_loop_example_runs(monkeypatch, plant_fmu, controller_fmu):
     # the ramp's weight is below 0.15 and the signal's peak is about 4 m/s².
     assert all(math.isfinite(a) for a in acc)
     assert 0 < max(abs(a) for a in acc) < 1.0
+    # The Real start value arrived as a Real (a setInteger would have refused or truncated it).
+    plant, p = env["plant"], env["p"]
+    assert plant.getReal([p["K_b"]]) == [3.47e5]
 
 
-def test_fmpy_simulate_examples_run(monkeypatch, plant_fmu, controller_fmu):
-    code = _block("## Using the FMUs from FMPy")
+def test_python_package_sweep_example_runs(monkeypatch, tmp_path, plant_fmu, controller_fmu):
+    code = _python("python/README.md", 0)
+    small = (code.replace('"1:20:12:log"', '"4:8:2"').replace("[0.1, 0.2, 0.4]", "[0.2]")
+             .replace('"out/sweep"', repr(str(tmp_path / "sweep"))))
+    assert small != code
     monkeypatch.chdir(ROOT)
     env = {}
-    exec(code.replace("stop_time=40", "stop_time=1"), env)
-    assert len(env["ref"]) > 1000 and len(env["res"]) > 10
+    exec(small, env)
+    t = env["res"].table
+    # 2 frequencies x 1 mass ratio x DOB off/on, plus the bare table.
+    assert len(t) == 5 and (t["error"].fillna("") == "").all()

@@ -164,7 +164,7 @@ impl Specimen {
         match self {
             Specimen::None => "Bare table".into(),
             Specimen::Linear => "Linear specimen".into(),
-            Specimen::Degrading => "Degrading specimen 6.55 → 3.86 Hz".into(),
+            Specimen::Degrading => "Degrading 6.55 → 3.86 Hz".into(),
             Specimen::DegradingEnergy => "Energy-degrading specimen".into(),
             Specimen::BoucWen => "Bouc–Wen specimen".into(),
             Specimen::Table1(f, ..) => format!("{f} Hz specimen"),

@@ -8,6 +8,10 @@ One set per (preset, damping ratio, signal). Files, in the sweep's directory:
   heatmap-<group>-panels.{png,svg}  the three side by side
 with <group> = <preset>-z<zeta>-T<duration>-seed<seed>. A full grid is drawn
 as cells, a random sample as coloured points.
+
+Sized for print: at the saved size (one panel 6.4 × 4.2 in) cell labels are
+7.5 pt and axis text 9–10 pt. The paper's specimens are marked by outlining
+their cells, so the outline never covers a cell's label.
 """
 
 import pathlib
@@ -35,6 +39,20 @@ def _is_grid(df):
     return nf * nm == len(df) and len(df.drop_duplicates(["f_hz", "mass_ratio"])) == len(df)
 
 
+CELL_PT = 7.5  # cell labels, points at the saved size
+
+
+def _outline_paper_cells(ax, fe, me):
+    """Outline the grid cell that holds each of the paper's specimens."""
+    from matplotlib.patches import Rectangle
+
+    for f, mr, _ in PAPER_SPECIMENS:
+        j, i = np.searchsorted(fe, f) - 1, np.searchsorted(me, mr) - 1
+        if 0 <= j < len(fe) - 1 and 0 <= i < len(me) - 1:
+            ax.add_patch(Rectangle((fe[j], me[i]), fe[j + 1] - fe[j], me[i + 1] - me[i], fill=False,
+                                   ec="magenta", lw=1.8, zorder=3))
+
+
 def _panel(ax, df, value, title, cmap, norm, mr_log, annotate):
     if _is_grid(df):
         piv = df.pivot(index="mass_ratio", columns="f_hz", values=value).sort_index().sort_index(axis=1)
@@ -48,24 +66,23 @@ def _panel(ax, df, value, title, cmap, norm, mr_log, annotate):
                         rgba = m.cmap(m.norm(z))
                         lum = 0.299 * rgba[0] + 0.587 * rgba[1] + 0.114 * rgba[2]
                         ax.text(np.sqrt(fe[j] * fe[j + 1]), np.sqrt(me[i] * me[i + 1]) if mr_log else (me[i] + me[i + 1]) / 2,
-                                f"{z:.1f}", ha="center", va="center", fontsize=6.5,
+                                f"{z:.1f}", ha="center", va="center", fontsize=CELL_PT,
                                 color="black" if lum > 0.5 else "white")
         ax.set_xlim(fe[0], fe[-1])
         ax.set_ylim(me[0], me[-1])
+        _outline_paper_cells(ax, fe, me)
     else:
         m = ax.scatter(df["f_hz"], df["mass_ratio"], c=df[value], cmap=cmap, norm=norm, s=40, edgecolors="k",
                        linewidths=0.3)
+        for f, mr, _ in PAPER_SPECIMENS:  # points carry no labels, so a ring covers nothing
+            ax.plot(f, mr, marker="o", mfc="none", mec="magenta", ms=9, mew=1.3)
     ax.set_xscale("log")
     if mr_log:
         ax.set_yscale("log")
-    for f, mr, label in PAPER_SPECIMENS:
-        x0, x1 = ax.get_xlim()
-        y0, y1 = ax.get_ylim()
-        if x0 <= f <= x1 and y0 <= mr <= y1:
-            ax.plot(f, mr, marker="o", mfc="none", mec="magenta", ms=9, mew=1.3)
-    ax.set_xlabel("specimen natural frequency f [Hz]")
-    ax.set_ylabel("mass ratio M_b / M_t")
-    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("specimen natural frequency f [Hz]", fontsize=10)
+    ax.set_ylabel("mass ratio M_b / M_t", fontsize=10)
+    ax.tick_params(labelsize=9)
+    ax.set_title(title, fontsize=10)
     from matplotlib.ticker import FuncFormatter, LogLocator
 
     ax.xaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
@@ -78,7 +95,7 @@ def _panel(ax, df, value, title, cmap, norm, mr_log, annotate):
     return m
 
 
-def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=90, annotate=True):
+def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotate=True):
     """Draw the heat maps of every group of `table`; returns the files written."""
     import matplotlib
 
@@ -101,7 +118,7 @@ def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=90, annotate
         norm = Normalize(0.0, max(vmax, 1e-3))
         dmax = float(np.nanmax(np.abs(both["diff"]))) if len(both) else 1.0
         dnorm = TwoSlopeNorm(0.0, -max(dmax, 1e-3), max(dmax, 1e-3))
-        sub = f"({preset}, ζ = {zeta:g}, {dur:g} s signal)"
+        sub = f"({preset}, ζ = {zeta:g}, {dur:g} s signal; outlined: the paper's specimens)"
         panels = [
             ("nodob", off, metric, f"max |PSD dev. vs bare| [dB], no DOB\n{sub}", "viridis", norm),
             ("dob", on, metric, f"max |PSD dev. vs bare| [dB], with DOB\n{sub}", "viridis", norm),
@@ -115,7 +132,7 @@ def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=90, annotate
             files += _save(fig, out / f"{name}-{which}", formats, dpi)
             plt.close(fig)
         if panels:
-            fig, axes = plt.subplots(1, len(panels), figsize=(5.6 * len(panels), 4.2), constrained_layout=True,
+            fig, axes = plt.subplots(1, len(panels), figsize=(6.4 * len(panels), 4.4), constrained_layout=True,
                                      squeeze=False)
             for ax, (which, df, value, title, cmap, nrm) in zip(axes[0], panels):
                 m = _panel(ax, df, value, title, cmap, nrm, mr_log, annotate)

@@ -66,7 +66,7 @@ def _panel(ax, df, value, title, cmap, norm, mr_log, annotate):
                         rgba = m.cmap(m.norm(z))
                         lum = 0.299 * rgba[0] + 0.587 * rgba[1] + 0.114 * rgba[2]
                         ax.text(np.sqrt(fe[j] * fe[j + 1]), np.sqrt(me[i] * me[i + 1]) if mr_log else (me[i] + me[i + 1]) / 2,
-                                f"{z:.1f}", ha="center", va="center", fontsize=CELL_PT,
+                                f"{z:.1f}".replace("-0.0", "0.0"), ha="center", va="center", fontsize=CELL_PT,
                                 color="black" if lum > 0.5 else "white")
         ax.set_xlim(fe[0], fe[-1])
         ax.set_ylim(me[0], me[-1])

@@ -115,6 +115,7 @@ def build_one(folder, fmu_dir, out_dir):
     if PARAMETERS in entries:
         raise BuildError(f"{folder / PARAMETERS}: this name is written by build.py; rename the file")
     entries[PARAMETERS] = qualified_parameter_set(ssd_path)
+    out_dir.mkdir(parents=True, exist_ok=True)
     out = out_dir / f"{folder.name}.ssp"
     tmp = out.with_suffix(".ssp.tmp")
     with zipfile.ZipFile(tmp, "w") as z:

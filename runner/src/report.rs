@@ -601,10 +601,15 @@ pub fn report_md(r: &Results, info: &RunInfo, figures: &[(String, String)]) -> S
     s += "\n## Metrics\n\n";
     let _ = writeln!(
         s,
-        "- **PSD**: Welch's method, Hann window, {}-point segments (Δf = {:.4} Hz; the 32768 points at T_s of docs/metrics.md, \
-         the same 6.55 s segment at any other step), 50 % overlap, each segment's mean removed, averaged over the whole record.",
+        "- **PSD**: Welch's method, Hann window, {}-point segments (Δf = {:.4} Hz; {}), 50 % overlap, each segment's mean \
+         removed, averaged over the whole record.",
         r.nperseg,
         1.0 / (r.nperseg as f64 * r.h),
+        if r.nperseg == r.steps {
+            "one segment, the whole record: it is shorter than the 6.55 s segment of docs/metrics.md"
+        } else {
+            "the 32768 points at T_s of docs/metrics.md, the same 6.55 s segment at any other step"
+        },
     );
     s += "- **deviation(f)** = 10 log10(P_table(f) / P_ref(f)) for every bin between 0.5 and 20 Hz. \
           *worst dB* is the deviation of largest magnitude, with its sign (+: the table has more power than P_ref) \

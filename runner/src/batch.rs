@@ -219,10 +219,15 @@ fn run_one(
         trace: b.trace,
         label: &p.scenario.name,
     };
-    let rec = master::simulate(&setup, progress)?;
+    let mut rec = master::simulate(&setup, progress)?;
     let mut scenario = p.scenario.clone();
-    if scenario.auto_name {
-        let (name, title, group) = crate::label::label(b.plant, &rec.settings);
+    let (name, title, group) = crate::label::label(b.plant, &rec.settings);
+    // A scenario file's name stands unless the FMUs ran something else than it declares (a --set changed it).
+    let misnamed = !scenario.auto_name && !crate::label::declares(&scenario, &group, p.resolved.dob);
+    if misnamed {
+        rec.warnings.push(format!("scenario {:?} is declared otherwise than it ran; it ran as {name}", scenario.name));
+    }
+    if scenario.auto_name || misnamed {
         (scenario.name, scenario.title) = (name, title);
         if scenario.baseline_only {
             scenario.name = format!("baseline-{}", scenario.name);

@@ -4,7 +4,7 @@
 //! is called `bouc_wen-…`: the label says what ran, not what was asked for.
 
 use crate::fmu::{Fmu, Value};
-use crate::scenario::{Specimen, M_B};
+use crate::scenario::{Scenario, Specimen, M_B};
 use std::f64::consts::PI;
 
 /// (name, title, group) of a run, e.g. ("6.6Hz-nodob", "6.6 Hz specimen, DOB off", "6.6Hz").
@@ -48,6 +48,18 @@ pub fn label(plant: &Fmu, settings: &[(String, Value)]) -> (String, String, Stri
     let dob = matches!(get(settings, "controller.dob_enabled"), Some(Value::Boolean(true)));
     let (state, on) = if dob { ("dob", "on") } else { ("nodob", "off") };
     (format!("{key}-{state}"), format!("{title}, DOB {on}"), key)
+}
+
+/// Whether a scenario file's declared `specimen` and `dob` agree with what ran
+/// (the read-back `group` of [`label`] and DOB state).
+pub fn declares(s: &Scenario, group: &str, dob: bool) -> bool {
+    let specimen = match s.specimen {
+        None => true,
+        // The plant's own parameters: any linear label.
+        Some(Specimen::Linear) => group.starts_with("linear") || group.ends_with("Hz"),
+        Some(sp) => sp.key() == group,
+    };
+    specimen && s.dob.is_none_or(|d| d == dob)
 }
 
 fn get(settings: &[(String, Value)], name: &str) -> Option<Value> {

@@ -311,3 +311,31 @@ fn info_lists_all_three_fmus() {
     let stdout = ok(&["info"]);
     assert!(stdout.contains("Specimen (Specimen)") && stdout.contains("storey_model"), "{stdout}");
 }
+
+/// A scenario file's name stands for what it declares; when --set makes the FMUs run
+/// something else, the run is named after what ran, with a warning.
+#[test]
+fn a_scenario_file_name_gives_way_to_what_ran() {
+    let dir = tmp("file-names");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("s.toml");
+    std::fs::write(&file, "[[scenario]]\nname = \"mine\"\nspecimen = \"6.6\"\ndob = true\n").unwrap();
+    let (f, d) = (file.to_str().unwrap(), dir.to_str().unwrap());
+    ok(&["run", "--scenarios", f, "--duration", "1", "--no-baseline", "--out", d]);
+    assert_eq!(metrics(&dir)["scenarios"][0]["name"], "mine");
+    ok(&[
+        "run",
+        "--scenarios",
+        f,
+        "--set",
+        "controller.dob_enabled=false",
+        "--duration",
+        "1",
+        "--no-baseline",
+        "--out",
+        d,
+    ]);
+    let s = &metrics(&dir)["scenarios"][0];
+    assert_eq!(s["name"], "6.6Hz-nodob");
+    assert!(s["fmu_warnings"].to_string().contains("it ran as 6.6Hz-nodob"), "{s}");
+}

@@ -113,8 +113,8 @@ fn a_yielding_bouc_wen_storey_stays_finite_or_fails_loudly() {
 #[test]
 fn the_closed_loop_with_a_yielding_specimen_stays_finite() {
     let (p, c) = (Fmu::plant(), Fmu::controller());
-    let mut plant = started(p, "plant", 0.0, &[("bouc_wen_yield_displacement", 2e-5)], &[("specimen_model", 4)]);
-    let mut ctrl = started(c, "ctrl", 0.0, &[("reference_duration", 5.0)], &[]);
+    let plant = started(p, "plant", 0.0, &[("bouc_wen_yield_displacement", 2e-5)], &[("specimen_model", 4)]);
+    let ctrl = started(c, "ctrl", 0.0, &[("reference_duration", 5.0)], &[]);
     let sensors = [
         ("piston_displacement", "piston_displacement"),
         ("table_acceleration_sensor", "table_acceleration"),
@@ -173,7 +173,7 @@ const CONTROLLER_INPUTS: [&str; 4] =
 fn refusals_name_the_parameters() {
     let p = Fmu::plant();
     for (name, x, model) in [("C_al", 1e6, 2), ("A_a", 1e6, 2), ("M_b", 1e-12, 2), ("K_j", 1e30, 1)] {
-        let mut i = Instance::new(p, "refuse");
+        let i = Instance::new(p, "refuse");
         assert_eq!(i.setup_experiment(None, 0.0, None), OK);
         assert_eq!(i.enter_initialization_mode(), OK);
         assert_eq!(i.set_integer(p.vr("specimen_model"), model), OK);
@@ -183,7 +183,7 @@ fn refusals_name_the_parameters() {
         assert!(m.contains(&format!("{name} = ")), "the refusal of {name} = {x} does not name it: {m}");
         i.free();
     }
-    let mut i = Instance::new(p, "refuse");
+    let i = Instance::new(p, "refuse");
     assert_eq!(i.setup_experiment(None, 0.0, None), OK);
     assert_eq!(i.enter_initialization_mode(), OK);
     assert_eq!(i.set_integer(p.vr("specimen_model"), 3), OK);
@@ -289,7 +289,8 @@ fn a_skipped_communication_point_is_refused_at_any_time() {
 /// state: at most 16 kB, whatever the parameters.
 #[test]
 fn serialized_states_are_small() {
-    let cases: Vec<(&'static Fmu, Vec<(&str, f64)>, Vec<(&str, i32)>)> = vec![
+    type Case = (&'static Fmu, Vec<(&'static str, f64)>, Vec<(&'static str, i32)>);
+    let cases: Vec<Case> = vec![
         (Fmu::controller(), vec![], vec![]),
         (Fmu::controller(), vec![("reference_duration", 400.0)], vec![]),
         (Fmu::plant(), vec![], vec![("specimen_model", 4)]),

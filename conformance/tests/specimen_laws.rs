@@ -162,7 +162,8 @@ fn every_law_parameter_value_steps_finite_or_fails_loudly() {
 fn every_law_in_the_closed_loop_steps_finite_or_fails_loudly() {
     let steps = if long() { 25_000 } else { 2500 };
     let (p, c) = (Fmu::plant(), Fmu::controller());
-    let cases: Vec<(Vec<(&str, i32)>, &str, f64)> = vec![
+    type Case = (Vec<(&'static str, i32)>, &'static str, f64);
+    let cases: Vec<Case> = vec![
         (vec![("specimen_model", 4)], "bouc_wen_yield_displacement", 1e-9),
         (vec![("specimen_model", 4)], "bouc_wen_yield_displacement", 2e-5),
         (vec![("specimen_model", 4)], "bouc_wen_beta", 1e3),

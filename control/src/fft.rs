@@ -53,17 +53,17 @@ pub fn forward_dft(x: &[Complex]) -> Vec<Complex> {
 /// Radices in order of use: 4s, then a 2, then odd primes ascending.
 fn factorize(mut n: usize) -> Vec<usize> {
     let mut f = Vec::new();
-    while n % 4 == 0 {
+    while n.is_multiple_of(4) {
         f.push(4);
         n /= 4;
     }
-    if n % 2 == 0 {
+    if n.is_multiple_of(2) {
         f.push(2);
         n /= 2;
     }
     let mut p = 3;
     while p * p <= n {
-        while n % p == 0 {
+        while n.is_multiple_of(p) {
             f.push(p);
             n /= p;
         }
@@ -80,7 +80,7 @@ fn factorize(mut n: usize) -> Vec<usize> {
 fn twiddles(n: usize) -> Vec<Complex> {
     let mut w = vec![Complex::ZERO; n];
     let direct = |m: usize| Complex::cis(TAU * m as f64 / n as f64);
-    if n % 8 == 0 {
+    if n.is_multiple_of(8) {
         let (e, q) = (n / 8, n / 4);
         for (m, x) in w.iter_mut().enumerate().take(e + 1) {
             *x = direct(m);

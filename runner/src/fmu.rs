@@ -50,8 +50,11 @@ impl fmt::Display for Value {
     }
 }
 
+/// An enumeration type's name and its items (name, value).
+type Enumeration = (String, Vec<(String, i32)>);
+
 /// The enumeration types of a modelDescription.xml with their items.
-fn enumerations(xml: &str) -> Result<Vec<(String, Vec<(String, i32)>)>> {
+fn enumerations(xml: &str) -> Result<Vec<Enumeration>> {
     let doc = roxmltree::Document::parse(xml).context("parsing modelDescription.xml")?;
     let mut out = Vec::new();
     for t in doc.descendants().filter(|n| n.has_tag_name("SimpleType")) {

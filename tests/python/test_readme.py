@@ -85,9 +85,20 @@ RULES = [
     (r"python -m pip install -e \./python", lambda m, t: not_run("it changes the environment; "
                                                                 "tests/setup-python.sh does it", "python/pyproject.toml")),
     (r"python3 ssp/build\.py", lambda m, t: run([sys.executable, "ssp/build.py"])),
-    (r"\.venv/bin/python -m shaketable\.sweep (.*)",
+    (r"(?:\.venv/bin/)?python -m shaketable\.sweep (.*)",
      lambda m, t: run([sys.executable, "-m", "shaketable.sweep", *shlex.split(m[1]), "--dry-run"])),
+    (r"pip install 'shaketable\[opensees\]'", lambda m, t: not_run("it changes the environment; "
+                                                                    "tests/setup-python.sh installs openseespy",
+                                                                    "python/pyproject.toml")),
+    (r"\.venv/bin/python -m shaketable\.specimens\.examples (\S+)", lambda m, t: opensees_example(m[1])),
+    (r"\.venv/bin/python bench/opensees_cost\.py", lambda m, t: not_run("minutes", "bench/opensees_cost.py")),
 ]
+
+
+def opensees_example(name):
+    """An OpenSees example on the closed-loop table, 0.2 s instead of 4 (it needs openseespy)."""
+    pytest.importorskip("openseespy", reason="openseespy cannot be installed here")
+    run([sys.executable, "-m", "shaketable.specimens.examples", name, "--duration", "0.2"])
 
 
 SHELL = [(f, i, c) for lang in ("sh", "console") for f, i, code in blocks(lang) for c in commands(code)]
@@ -105,7 +116,8 @@ def test_shell_commands_run(readme, index, command, tmp_path, plant_fmu):
 
 def test_every_python_block_is_run_somewhere():
     known = {("README.md", 0), ("README.md", 1), ("python/README.md", 0),  # here
-             ("ssp/README.md", 0), ("ssp/README.md", 1), ("ssp/README.md", 2)}  # tests/python/test_ssp.py
+             ("ssp/README.md", 0), ("ssp/README.md", 1), ("ssp/README.md", 2),  # tests/python/test_ssp.py
+             ("docs/opensees.md", 0)}  # tests/python/test_opensees.py
     assert {(f, i) for f, i, _ in blocks("python")} == known
 
 

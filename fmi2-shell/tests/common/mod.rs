@@ -205,7 +205,12 @@ pub fn callbacks() -> fmi2CallbackFunctions {
     fmi2CallbackFunctions {
         // SAFETY: see `logger`: a non-variadic reader of a variadic call with one
         // extra pointer argument, which the System V x86-64 ABI passes in a register.
-        logger: Some(unsafe { std::mem::transmute::<*const (), _>(logger as *const ()) }),
+        logger: Some(unsafe {
+            std::mem::transmute::<
+                *const (),
+                unsafe extern "C" fn(fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
+            >(logger as *const ())
+        }),
         allocateMemory: None,
         freeMemory: None,
         stepFinished: None,

@@ -28,8 +28,9 @@ sep=""
 for s in none linear-6.6Hz degrading bouc-wen energy-degrading external; do
     loop=$(count "loop-$s" closed_loop "$s" dob "$steps")
     plant=$(count "plant-$s" plant_loop "$s" 40 1)
-    echo "$s: closed loop $((loop / steps)), Plant::step $((plant / steps)) instructions per step"
-    json+="$sep\"$s\": {\"closed_loop\": $((loop / steps)), \"plant_step\": $((plant / steps))}"
+    random=$(count "random-$s" plant_loop "$s" 40 1 random)
+    echo "$s: closed loop $((loop / steps)), Plant::step $((plant / steps)), with random steps $((random / steps)) instructions per step"
+    json+="$sep\"$s\": {\"closed_loop\": $((loop / steps)), \"plant_step\": $((plant / steps)), \"plant_step_random\": $((random / steps))}"
     sep=", "
 done
 json+="}"

@@ -134,8 +134,9 @@ def instruction_table(bench):
     now = json.loads(path.read_text())
     old_path = bench / "instructions-before.json"
     old = json.loads(old_path.read_text()) if old_path.exists() else {}
-    head = "| Instructions per 0.2 ms step (callgrind, 40 s) | closed loop, DOB on | Plant::step |"
-    rule = "|---|---:|---:|"
+    head = ("| Instructions per 0.2 ms step (callgrind, 40 s) | closed loop, DOB on | Plant::step "
+            "| Plant::step, h random in [0.1, 0.2] ms (target ≤ 2×) |")
+    rule = "|---|---:|---:|---:|"
     if old:
         head += " closed loop before |"
         rule += "---:|"
@@ -143,7 +144,9 @@ def instruction_table(bench):
     for key, what in SPECIMENS:
         if key not in now:
             continue
-        row = f"| {what} | {now[key]['closed_loop']:,} | {now[key]['plant_step']:,} |"
+        r = now[key].get("plant_step_random")
+        ratio = "" if r is None else f"{r:,} ({r / now[key]['plant_step']:.1f}×{' ✓' if r <= 2 * now[key]['plant_step'] else ' ✗'})"
+        row = f"| {what} | {now[key]['closed_loop']:,} | {now[key]['plant_step']:,} | {ratio} |"
         if old:
             before = old.get(key, {}).get("closed_loop")
             row += f" {before:,} |" if before else " |"

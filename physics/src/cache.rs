@@ -169,6 +169,11 @@ impl Cache {
         (self.canonical.get(i), h - hc)
     }
 
+    /// The balanced model of `m`, for pieces that are not a cached sub-step.
+    pub fn balanced(&mut self, m: &LinearModel) -> &Balanced {
+        self.balanced.get_or_insert_with(|| Balanced::new(m))
+    }
+
     /// The state after a step `h` that differs from the last one (see
     /// [`crate::varying`]), with command `v` and extra force `f` held.
     pub fn varying_step(&mut self, m: &LinearModel, h: f64, x: &Vec9, v: f64, f: f64) -> Vec9 {

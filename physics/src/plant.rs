@@ -366,6 +366,7 @@ impl Plant {
                         &mut self.element,
                         hs,
                         v,
+                        varying,
                     );
                     if let Err(u) = done {
                         rep.unconverged = Some(Unconverged { time: ta + u.at, piece: u.piece });

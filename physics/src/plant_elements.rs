@@ -12,13 +12,19 @@ use crate::taylor::Balanced;
 /// The plant's linear part over a sub-step, with its held command.
 struct PlantSystem<'a> {
     model: &'a LinearModel,
-    /// The sub-step length, and its canonical and exact discretisations.
-    step: f64,
+    /// The sub-step, when its length recurs: its cached discretisations.
+    sub_step: Option<SubStep<'a>>,
+    balanced: &'a Balanced,
+    valve_command: f64,
+}
+
+/// A sub-step's length, its canonical and exact discretisations, and the
+/// residual h − h_c.
+struct SubStep<'a> {
+    len: f64,
     canonical: &'a Canonical,
     exact: &'a Discretisation,
     residual: f64,
-    balanced: &'a Balanced,
-    valve_command: f64,
 }
 
 /// One piece of the plant: x(L) = y + h01 F(L) + h11 Ḟ(L).
@@ -70,12 +76,12 @@ impl System<1> for PlantSystem<'_> {
         let v = self.valve_command;
         let (f0, fd0) = (f0[0], fd0[0]);
         let (b_v, b_f) = (m.b_v[V_B] * v, m.b_f[V_B]);
-        if len == self.step {
+        if let Some(s) = self.sub_step.as_ref().filter(|s| s.len == len) {
             // The sub-step: its kinematics from the canonical discretisation
             // (the elements integrate over h_c and extend by dh, as the
             // linear part does), its end state from the exact one.
-            let (d, dh) = (self.exact, self.residual);
-            let k = &self.canonical.kin;
+            let (d, dh) = (s.exact, s.residual);
+            let k = &s.canonical.kin;
             let phi = k.phi_x(x0);
             let base: [f64; 3] = std::array::from_fn(|i| phi[i] + k.g_v[i] * v + k.h00[i] * f0 + k.h10[i] * fd0);
             let mut y = mat_vec(&d.phi, x0) + d.g_v * v;
@@ -128,7 +134,9 @@ impl System<1> for PlantSystem<'_> {
 
 /// Advances state `x` and the specimen's element `el` by `h` with the valve
 /// command `v` held. Returns the number of branch changes (Bouc–Wen kinks),
-/// or where the element's iteration failed.
+/// or where the element's iteration failed. A `varying` sub-step (its length
+/// differs from the last one's) is integrated as a cut piece is, by the
+/// Taylor series of the balanced model, not by a new exponential.
 pub(crate) fn substep(
     model: &LinearModel,
     cache: &mut Cache,
@@ -137,9 +145,15 @@ pub(crate) fn substep(
     el: &mut ElementState,
     h: f64,
     v: f64,
+    varying: bool,
 ) -> Result<usize, hysteretic::Unconverged> {
-    let (canonical, exact, residual, balanced) = cache.parts(model, h);
-    let mut sys = PlantSystem { model, step: h, canonical, exact, residual, balanced, valve_command: v };
+    let mut sys = if varying {
+        PlantSystem { model, sub_step: None, balanced: cache.balanced(model), valve_command: v }
+    } else {
+        let (canonical, exact, residual, balanced) = cache.parts(model, h);
+        let sub_step = Some(SubStep { len: h, canonical, exact, residual });
+        PlantSystem { model, sub_step, balanced, valve_command: v }
+    };
     let mut els = [*el];
     let events = hysteretic::advance(&mut sys, &[*law], x, &mut els, h);
     *el = els[0];

@@ -185,3 +185,24 @@ fn huge_tiny_and_jittered_steps() {
     println!("0.3 ms / jittered+tiny / one 1.2 s step vs 0.2 ms steps: {}", common::sci(&e));
     assert!(e.iter().all(|&e| e < 1e-10), "{e:?}");
 }
+
+/// The hysteretic specimens under irregular steps (each sub-step of a new
+/// length goes by the Taylor series of the balanced model instead of a new
+/// exponential) follow the fixed-step trajectory to the integrator's own
+/// truncation error: fourth order, 4e-9 of the peak at 0.125 ms
+/// (tests/bouc_wen.rs), so 1e-6 bounds it with room for the cuts' larger
+/// pieces (up to 0.9 ms chunks cut into sub-steps of at most 0.2 ms).
+#[test]
+fn hysteretic_specimens_under_irregular_steps() {
+    use table_physics::{BoucWen, EnergyDamage, BOUC_WEN_DEFAULT, ENERGY_DAMAGE_DEFAULT};
+    let (m_b, k_b, c_b) = (SPECIMEN_6_6HZ.m_b, SPECIMEN_6_6HZ.k_b, SPECIMEN_6_6HZ.c_b);
+    let law = BoucWen { yield_displacement: 2e-5, ..BOUC_WEN_DEFAULT };
+    let damage = EnergyDamage { energy_ref: 1e-3, ..ENERGY_DAMAGE_DEFAULT };
+    for spec in [Specimen::BoucWen { m_b, k_b, c_b, law }, Specimen::EnergyDegrading { m_b, k_b, c_b, damage }] {
+        let fifth = run(spec, 0.0, 400, &|_| vec![0.2; 5]);
+        let irr = run(spec, 0.0, 400, &irregular);
+        let e = rel_err(&fifth, &irr);
+        println!("{spec:?}: 0.2 ms vs irregular: {e:e}");
+        assert!(e < 1e-6, "{e:e}");
+    }
+}

@@ -586,6 +586,7 @@ pub fn record(s: Specimen, dob: bool) -> Recording {
             piston_displacement: o.piston_displacement,
             table_acceleration: o.table_acceleration_sensor,
             cylinder_pressure: o.cylinder_pressure,
+            specimen_force_measured: o.specimen_force,
         };
         let v = c.step(&u, dob).valve_command;
         p.step(k as f64 * H, H, v, 0.0);

@@ -3,7 +3,9 @@
 //! ```text
 //! R   = (A_I s² + V_I K1 s + K1 K2)/(K1 K2 d(s)) · a_ref                        (eq. 8, Fig. 3)
 //! E   = F_p K_ad (R − Y_p) − F_tv K_ta/(1 + τ_int s) · Y_ta − F_ta K_ta Y_ta      (eq. 10)
-//! V_e = E − K_pr F_pr P_m  [+ G_L N/A_a · G_B D̂ when the DOB is enabled]        (eqs. 9, 18–19)
+//! V_e = E − K_pr F_pr P_m  [+ V_c when the compensator is enabled]
+//! V_c = G_L N/A_a · G_B D̂   (compensator = dob, eqs. 9, 18–19)
+//!     = Q F D̂  or  Q F D_lc  (dob_corrected, load_cell: see [`crate::compensator`])
 //! ```
 //!
 //! Timing follows `SPEC.md` §3: at sample k the controller reads the inputs and
@@ -14,6 +16,7 @@
 //! private function, so `output` followed by `advance` gives bit-for-bit the
 //! numbers of the fused [`Controller::step`]. No call allocates.
 
+use crate::compensator::{CompensatorKind, ForceCompensator, ForceSignals};
 use crate::dob::{Dob, DobSignals};
 use crate::feedforward::IntegralCompensator;
 use crate::params::ControllerParams;
@@ -31,6 +34,10 @@ pub struct Inputs {
     pub table_acceleration: f64,
     /// Cylinder differential pressure `P_m` \[Pa\].
     pub cylinder_pressure: f64,
+    /// Measured base force of the specimen `D_lc` \[N\] (load cell), positive
+    /// when it pushes on the table against its motion; used by `load_cell` only.
+    #[serde(default)]
+    pub specimen_force_measured: f64,
 }
 
 /// Controller outputs at one sample.
@@ -45,11 +52,12 @@ pub struct Outputs {
     /// `G_B·D̂` \[N\]: band-passed reaction-force estimate (eqs. 17, 19);
     /// computed whether or not the DOB is enabled.
     pub disturbance_estimate: f64,
-    /// The DOB's term in `V_e` \[V\]: `dob_filter_output` when enabled, 0 when not.
+    /// The compensator's term in `V_e` \[V\]: `dob_filter_output` when enabled, 0 when not.
     pub dob_command: f64,
     /// `E − K_pr F_pr P_m` \[V\]: the state-feedback command of eq. (9) alone.
     pub feedback_command: f64,
-    /// `G_L·N/A_a·G_B·D̂` \[V\] before the on/off gate: what the DOB would add.
+    /// The chosen compensator's V_c \[V\] before the on/off gate:
+    /// `G_L·N/A_a·G_B·D̂` for `dob`, `Q·F·D` for the force compensators.
     pub dob_filter_output: f64,
 }
 
@@ -59,6 +67,7 @@ pub struct Outputs {
 struct Evaluation {
     out: Outputs,
     dob: DobSignals,
+    force: Option<ForceSignals>,
     velocity_filter_out: f64,
 }
 
@@ -75,6 +84,8 @@ pub struct Controller {
     /// `1/(1 + τ_int s)` acting on Y_ta (the "velocity" pseudo-integrator).
     velocity_filter: FirstOrder,
     dob: Dob,
+    /// The `dob_corrected` or `load_cell` compensator, when chosen.
+    force: Option<ForceCompensator>,
     /// Precomputed gains.
     g_disp: f64,
     g_vel: f64,
@@ -94,6 +105,10 @@ impl Controller {
             feedforward: IntegralCompensator::new(p),
             velocity_filter: FirstOrder::tustin(&[1.0], &[p.tau_int, 1.0], p.ts),
             dob: Dob::new(p),
+            force: match p.compensator.kind {
+                CompensatorKind::Dob => None,
+                _ => Some(ForceCompensator::new(p)?),
+            },
             g_disp: p.f_p * p.k_ad,
             g_vel: p.f_tv * p.k_ta,
             g_acc: p.f_ta * p.k_ta,
@@ -108,7 +123,14 @@ impl Controller {
         let e = self.g_disp * (r - u.piston_displacement) - self.g_vel * vf - self.g_acc * u.table_acceleration;
         let feedback = e - self.g_pres * u.cylinder_pressure;
         let dob = self.dob.evaluate(u.cylinder_pressure, u.table_acceleration);
-        let dob_command = if dob_enabled { dob.command } else { 0.0 };
+        let force = self.force.as_ref().map(|f| {
+            f.evaluate(u.cylinder_pressure, u.piston_displacement, u.table_acceleration, u.specimen_force_measured)
+        });
+        let filter_output = match &force {
+            Some(f) => f.command,
+            None => dob.command,
+        };
+        let dob_command = if dob_enabled { filter_output } else { 0.0 };
         Evaluation {
             out: Outputs {
                 valve_command: feedback + dob_command,
@@ -116,9 +138,10 @@ impl Controller {
                 disturbance_estimate: dob.band[5],
                 dob_command,
                 feedback_command: feedback,
-                dob_filter_output: dob.command,
+                dob_filter_output: filter_output,
             },
             dob,
+            force,
             velocity_filter_out: vf,
         }
     }
@@ -128,11 +151,14 @@ impl Controller {
         self.feedforward.advance(u.acceleration_reference);
         self.velocity_filter.advance(u.table_acceleration, ev.velocity_filter_out);
         self.dob.advance(&ev.dob);
+        if let (Some(f), Some(s)) = (self.force.as_mut(), ev.force.as_ref()) {
+            f.advance(s);
+        }
     }
 
     /// Outputs at the current sample for inputs `u`, without changing the
-    /// state (may be called repeatedly). `dob_enabled` only gates the DOB
-    /// term; the observer's filters run either way.
+    /// state (may be called repeatedly). `dob_enabled` only gates the
+    /// compensator's term; its filters (and the paper DOB's) run either way.
     pub fn output(&self, u: &Inputs, dob_enabled: bool) -> Outputs {
         self.evaluate(u, dob_enabled).out
     }
@@ -156,6 +182,9 @@ impl Controller {
         self.feedforward.reset();
         self.velocity_filter.reset();
         self.dob.reset();
+        if let Some(f) = self.force.as_mut() {
+            f.reset();
+        }
     }
 
     /// The parameters this controller was built from.
@@ -176,6 +205,11 @@ impl Controller {
     /// The disturbance observer.
     pub fn dob(&self) -> &Dob {
         &self.dob
+    }
+
+    /// The force compensator (`dob_corrected`, `load_cell`), if chosen.
+    pub fn force_compensator(&self) -> Option<&ForceCompensator> {
+        self.force.as_ref()
     }
 
     /// Every filter state, flattened (2 feedforward + 1 velocity + 15 DOB),

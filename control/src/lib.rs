@@ -29,6 +29,8 @@
 //!   continuous frequency responses.
 //! - [`feedforward`]: the integral compensator (R, R_a, R_v, R_d).
 //! - [`dob`]: the disturbance observer.
+//! - [`compensator`]: the force compensators `dob_corrected` and `load_cell`
+//!   (V_c = Q·F·D, the force-to-command path F and binomial low-pass Q).
 //! - [`controller`]: [`Controller`] with `output` (pure) / `advance`.
 //! - [`signal`]: the built-in random-phase multisine of `SPEC.md` §4.
 //! - [`fft`]: the deterministic DFT behind it; [`complex`]: its number type.
@@ -45,6 +47,7 @@
 
 #![warn(missing_docs)]
 
+pub mod compensator;
 pub mod complex;
 pub mod controller;
 pub mod dob;
@@ -54,6 +57,7 @@ pub mod params;
 pub mod signal;
 pub mod tustin;
 
+pub use compensator::{CompensatorKind, CompensatorParams, ForceCompensator};
 pub use complex::Complex;
 pub use controller::{Controller, Inputs, Outputs};
 pub use dob::Dob;

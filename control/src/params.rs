@@ -9,6 +9,7 @@
 //! (`K_ad`, …, `Ts`, `omega_l`, …, `dob_A_a`, …) and quote its value, e.g.
 //! `"Ts = 0 s must be > 0"`.
 
+use crate::compensator::CompensatorParams;
 use core::f64::consts::PI;
 use serde::{Deserialize, Serialize};
 
@@ -140,6 +141,8 @@ pub struct ControllerParams {
     pub ts: f64,
     /// Disturbance-observer parameters.
     pub dob: DobParams,
+    /// Which compensator is added to V_e, and the force compensators' parameters.
+    pub compensator: CompensatorParams,
 }
 
 impl ControllerParams {
@@ -163,6 +166,7 @@ impl ControllerParams {
             v_i,
             ts: 2e-4,
             dob: DobParams::default(),
+            compensator: CompensatorParams::default(),
         }
     }
 
@@ -271,7 +275,7 @@ impl ControllerParams {
         non_negative("dob_zeta_sv", d.zeta_sv, "")?;
         non_negative("dob_K_a", d.k_a, "m³/Pa")?;
         non_negative("dob_C_al", d.c_al, "m³/(s·Pa)")?;
-        Ok(())
+        p.compensator.validate(p.ts)
     }
 }
 

@@ -12,6 +12,7 @@ fn inputs(k: usize) -> Inputs {
         piston_displacement: 0.01 * (2.0 * PI * 1.3 * t).sin(),
         table_acceleration: 0.8 * (2.0 * PI * 3.1 * t).sin() + 0.05 * (2.0 * PI * 210.0 * t).sin(),
         cylinder_pressure: 2e6 * (2.0 * PI * 2.9 * t + 0.4).sin() + 1e5 * (2.0 * PI * 95.0 * t).cos(),
+        specimen_force_measured: 0.0,
     }
 }
 
@@ -138,6 +139,7 @@ fn feedback_law_matches_equations_9_and_10() {
         piston_displacement: 0.002,
         table_acceleration: 0.0,
         cylinder_pressure: 0.0,
+        specimen_force_measured: 0.0,
     };
     let y = c.output(&u, false);
     assert_eq!(y.feedback_command, -p.f_p * p.k_ad * 0.002);

@@ -35,6 +35,7 @@ fn simulate(p: &ControllerParams, f: f64, seconds: f64) -> Run {
             piston_displacement: x0 * (w * t).sin(),
             table_acceleration: ya,
             cylinder_pressure: pm,
+            specimen_force_measured: 0.0,
         };
         let y = c.step(&u, true);
         run.est.push(y.disturbance_estimate);

@@ -1142,6 +1142,7 @@ pub fn input_signal(name: &str, t: f64) -> f64 {
         "piston_displacement" => (2e-3, 2.3),
         "table_acceleration" => (1.5, 6.1),
         "cylinder_pressure" => (2e5, 1.7),
+        "specimen_force_measured" => (5e3, 3.9),
         _ => (1.0, 1.0),
     };
     amp * ((TAU * f * t).sin() + 0.3 * (TAU * 3.7 * f * t + 0.5).sin())

@@ -14,7 +14,7 @@
 pub mod variables;
 
 use dob_control::signal::{self, SignalParams};
-use dob_control::{Controller, ControllerParams, DobParams, Inputs, Outputs};
+use dob_control::{CompensatorKind, CompensatorParams, Controller, ControllerParams, DobParams, Inputs, Outputs};
 use fmi2_shell::{Log, Model, Values};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -41,9 +41,10 @@ pub struct DobController {
     builtin: Option<Arc<Vec<f64>>>,
 }
 
-/// The controller parameters the variables describe.
-pub fn params(v: &Values) -> ControllerParams {
-    ControllerParams {
+/// The controller parameters the variables describe; `Err` for an unknown
+/// `compensator` value.
+pub fn params(v: &Values) -> Result<ControllerParams, String> {
+    Ok(ControllerParams {
         k_ad: v.r(K_AD),
         k_ta: v.r(K_TA),
         k_pr: v.r(K_PR),
@@ -73,7 +74,22 @@ pub fn params(v: &Values) -> ControllerParams {
             k_a: v.r(DOB_K_A),
             c_al: v.r(DOB_C_AL),
         },
-    }
+        compensator: compensator_params(v)?,
+    })
+}
+
+fn compensator_params(v: &Values) -> Result<CompensatorParams, String> {
+    Ok(CompensatorParams {
+        kind: CompensatorKind::from_value(v.i(COMPENSATOR))?,
+        c_j: v.r(DOB_C_J),
+        k_j: v.r(DOB_K_J),
+        // The variable's range (0..=10) is checked by the shell on set.
+        delay_samples: v.i(COMPENSATOR_DELAY_SAMPLES).max(0) as u32,
+        load_cell_q_f1: v.r(LOAD_CELL_Q_F1),
+        load_cell_q_f2: v.r(LOAD_CELL_Q_F2),
+        corrected_q_f: v.r(DOB_CORRECTED_Q_F),
+        corrected_piston_pole_hz: v.r(DOB_CORRECTED_PISTON_POLE),
+    })
 }
 
 /// The built-in signal's parameters the variables describe.
@@ -102,6 +118,7 @@ impl DobController {
             piston_displacement: v.r(PISTON_DISPLACEMENT),
             table_acceleration: v.r(TABLE_ACCELERATION),
             cylinder_pressure: v.r(CYLINDER_PRESSURE),
+            specimen_force_measured: v.r(SPECIMEN_FORCE_MEASURED),
         }
     }
 
@@ -130,7 +147,7 @@ impl Model for DobController {
     }
 
     fn new(v: &Values, start_time: f64) -> Result<Self, String> {
-        let p = params(v);
+        let p = params(v)?;
         let ctrl = Controller::new(&p)?;
         let builtin = match v.i(REFERENCE_SOURCE) {
             SOURCE_BUILTIN => Some(Arc::new(signal::generate(&signal_params(v))?)),

@@ -12,6 +12,7 @@ pub const ACCELERATION_REFERENCE: u32 = 0;
 pub const PISTON_DISPLACEMENT: u32 = 1;
 pub const TABLE_ACCELERATION: u32 = 2;
 pub const CYLINDER_PRESSURE: u32 = 3;
+pub const SPECIMEN_FORCE_MEASURED: u32 = 4;
 // Outputs.
 pub const VALVE_COMMAND: u32 = 10;
 pub const DISPLACEMENT_REFERENCE: u32 = 11;
@@ -49,6 +50,15 @@ pub const DOB_OMEGA_SV: u32 = 215;
 pub const DOB_ZETA_SV: u32 = 216;
 pub const DOB_K_A: u32 = 217;
 pub const DOB_C_AL: u32 = 218;
+// Force compensators.
+pub const COMPENSATOR: u32 = 230;
+pub const DOB_C_J: u32 = 231;
+pub const DOB_K_J: u32 = 232;
+pub const COMPENSATOR_DELAY_SAMPLES: u32 = 233;
+pub const LOAD_CELL_Q_F1: u32 = 234;
+pub const LOAD_CELL_Q_F2: u32 = 235;
+pub const DOB_CORRECTED_Q_F: u32 = 236;
+pub const DOB_CORRECTED_PISTON_POLE: u32 = 237;
 // Reference.
 pub const REFERENCE_SOURCE: u32 = 300;
 pub const REFERENCE_SEED: u32 = 301;
@@ -75,10 +85,31 @@ const fn output(vr: u32, name: &'static str, unit: &'static str, description: &'
     v
 }
 
-const ALL_INPUTS: &[&str] =
-    &["acceleration_reference", "piston_displacement", "table_acceleration", "cylinder_pressure"];
+const ALL_INPUTS: &[&str] = &[
+    "acceleration_reference",
+    "piston_displacement",
+    "table_acceleration",
+    "cylinder_pressure",
+    "specimen_force_measured",
+];
 
-pub static ENUMERATIONS: &[EnumType] = &[EnumType {
+/// A fixed Real parameter with a range.
+const fn ranged(
+    vr: u32,
+    name: &'static str,
+    unit: &'static str,
+    start: f64,
+    min: f64,
+    max: f64,
+    description: &'static str,
+) -> Variable {
+    let mut v = param(vr, name, unit, start, description);
+    v.kind = Kind::Real { unit: Some(unit), start: Some(start), min: Some(min), max: Some(max) };
+    v
+}
+
+pub static ENUMERATIONS: &[EnumType] = &[
+    EnumType {
     name: "ReferenceSource",
     description: "Where the acceleration reference a_ref comes from",
     items: &[
@@ -89,7 +120,25 @@ pub static ENUMERATIONS: &[EnumType] = &[EnumType {
             description: "The paper's Fig. 4 test signal (SPEC.md 4), generated at initialization from the reference_* parameters",
         },
     ],
-}];
+    },
+    EnumType {
+        name: "Compensator",
+        description: "What dob_enabled adds to V_e",
+        items: &[
+            EnumItem { name: "dob", value: 1, description: "The paper's disturbance observer, eqs (17)-(19)" },
+            EnumItem {
+                name: "dob_corrected",
+                value: 2,
+                description: "Exact observer D = A_a P_m - g_pm Y_p - M_t Y_ta through Q F (no extra sensor)",
+            },
+            EnumItem {
+                name: "load_cell",
+                value: 3,
+                description: "Feedforward of specimen_force_measured through Q F (needs a load cell under the specimen)",
+            },
+        ],
+    },
+];
 
 pub static VARIABLES: &[Variable] = &[
     input(ACCELERATION_REFERENCE, "acceleration_reference", "m/s2",
@@ -97,6 +146,8 @@ pub static VARIABLES: &[Variable] = &[
     input(PISTON_DISPLACEMENT, "piston_displacement", "m", "Y_p: measured piston displacement, eq (10)"),
     input(TABLE_ACCELERATION, "table_acceleration", "m/s2", "Y_ta: measured table acceleration, eqs (10) and (17)"),
     input(CYLINDER_PRESSURE, "cylinder_pressure", "Pa", "P_m: measured cylinder pressure, eqs (9) and (17)"),
+    input(SPECIMEN_FORCE_MEASURED, "specimen_force_measured", "N",
+        "D_lc: measured base force of the specimen (load cell), positive when it pushes on the table against its motion; used by compensator = load_cell"),
     output(VALVE_COMMAND, "valve_command", "V",
         "V_e = E - K_pr F_pr P_m + dob_command: the command to the servo amplifier, eq (9) with the DOB (SPEC.md 1)"),
     output(DISPLACEMENT_REFERENCE, "displacement_reference", "m", "R = A_I R_a + V_I R_v + R_d: displacement reference, eq (8)"),
@@ -129,7 +180,7 @@ pub static VARIABLES: &[Variable] = &[
         causality: Parameter,
         variability: Tunable,
         initial: None,
-        description: "Add the disturbance observer's compensation to V_e (eq 19). Tunable: the DOB filters always run, so switching causes no jump in their state",
+        description: "Add the chosen compensator's term to V_e (eq 19 for dob). Tunable: the compensator's filters always run, so switching causes no jump in their state",
         depends_on: None,
     },
     param(OMEGA_L, "omega_l", "rad/s", 2.0 * std::f64::consts::PI * 250.0, "w_l: corner of G_L = (w_l/(s + w_l))^3, eq (19); 2 pi 250"),
@@ -144,6 +195,38 @@ pub static VARIABLES: &[Variable] = &[
     param(DOB_ZETA_SV, "dob_zeta_sv", "", 1.42, "Nominal zeta of g_sv, eq (18); Table 1"),
     param(DOB_K_A, "dob_K_a", "m3/Pa", 1.42e-13, "Nominal K_a of g_k = K_a s + C_al, eq (18); Table 1"),
     param(DOB_C_AL, "dob_C_al", "m3/(Pa.s)", 9.37e-12, "Nominal C_al of g_k, eq (18); Table 1"),
+    Variable {
+        vr: COMPENSATOR,
+        name: "compensator",
+        kind: Kind::Enumeration { type_name: "Compensator", start: Some(1) },
+        causality: Parameter,
+        variability: Fixed,
+        initial: None,
+        description: "dob: the paper's DOB; dob_corrected: exact observer through Q F; load_cell: measured base force through Q F",
+        depends_on: None,
+    },
+    ranged(DOB_C_J, "dob_C_j", "N.s/m", 5.83e4, 0.0, 1e30,
+        "Nominal C_j of the coupling g_c = C_j s + K_j in the force path F (dob_corrected, load_cell); Table 1"),
+    ranged(DOB_K_J, "dob_K_j", "N/m", 4.13e8, 1e-30, 1e30,
+        "Nominal K_j of the coupling g_c = C_j s + K_j in the force path F (dob_corrected, load_cell); Table 1"),
+    Variable {
+        vr: COMPENSATOR_DELAY_SAMPLES,
+        name: "compensator_delay_samples",
+        kind: Kind::Integer { start: Some(0), min: Some(0), max: Some(10) },
+        causality: Parameter,
+        variability: Fixed,
+        initial: None,
+        description: "n_d: samples of computation delay in the loop, lead tau_d = (n_d + 1/2) Ts in F; 0 for a Gauss-Seidel master, 1 for Jacobi",
+        depends_on: None,
+    },
+    ranged(LOAD_CELL_Q_F1, "load_cell_q_f1", "Hz", 450.0, 1e-3, 2500.0,
+        "load_cell: corner of the first Q factor B(f; 7, 2); below the Nyquist frequency 1/(2 Ts)"),
+    ranged(LOAD_CELL_Q_F2, "load_cell_q_f2", "Hz", 700.0, 1e-3, 2500.0,
+        "load_cell: corner of the second Q factor B(f; 3, 1); below the Nyquist frequency 1/(2 Ts)"),
+    ranged(DOB_CORRECTED_Q_F, "dob_corrected_q_f", "Hz", 150.0, 1e-3, 2500.0,
+        "dob_corrected: corner of Q = B(f; 8, 3); above about 150-200 Hz the observer loop goes unstable"),
+    ranged(DOB_CORRECTED_PISTON_POLE, "dob_corrected_piston_pole", "Hz", 1500.0, 1e-3, 2500.0,
+        "dob_corrected: double pole on the Y_p channel that makes g_pm = M_a s^2 + C_af s proper"),
     Variable {
         vr: REFERENCE_SOURCE,
         name: "reference_source",

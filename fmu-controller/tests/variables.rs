@@ -8,7 +8,7 @@ use fmu_controller::variables::INFO;
 #[test]
 fn start_values_are_the_tuned_preset() {
     let v = Values::from_start(&INFO);
-    assert_eq!(fmu_controller::params(&v), ControllerParams::from_preset(Preset::Tuned));
+    assert_eq!(fmu_controller::params(&v).unwrap(), ControllerParams::from_preset(Preset::Tuned));
     let (a_i, v_i, b) = Preset::Tuned.feedforward_gains();
     assert_eq!((a_i, v_i, b), (0.0369, 0.177, 0.025), "SPEC.md 2");
 }

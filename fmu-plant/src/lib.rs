@@ -5,7 +5,9 @@ pub mod variables;
 
 use fmi2_shell::{Log, Model, Values};
 use serde::{Deserialize, Serialize};
-use table_physics::{Accelerometer, BoucWen, EnergyDamage, Events, Limits, Plant, PlantConfig, PlantParams, Specimen};
+use table_physics::{
+    Accelerometer, BoucWen, EnergyDamage, Events, Limits, LoadCell, Plant, PlantConfig, PlantParams, Specimen,
+};
 use variables::*;
 
 /// One doStep may cover at most this many internal steps (about 5.6 h at
@@ -93,7 +95,16 @@ pub fn config(v: &Values) -> Result<PlantConfig, String> {
             drift_offset: v.r(DRIFT_OFFSET),
             drift_rate: v.r(DRIFT_RATE),
         },
+        load_cell: load_cell(v)?,
     })
+}
+
+fn load_cell(v: &Values) -> Result<LoadCell, String> {
+    let seed = v.i(LOAD_CELL_SEED);
+    if seed < 0 {
+        return Err(format!("load_cell_seed = {seed} must be >= 0"));
+    }
+    Ok(LoadCell { gain_error: v.r(LOAD_CELL_GAIN_ERROR), noise_std: v.r(LOAD_CELL_NOISE_STD), seed: seed as u64 })
 }
 
 /// The physics names a parameter by its own field name; the user knows the FMU
@@ -146,6 +157,7 @@ impl Model for ShakingTable {
         v.set_r(PISTON_VELOCITY, o.piston_velocity);
         v.set_r(CYLINDER_PRESSURE, o.cylinder_pressure);
         v.set_r(SPECIMEN_FORCE, o.specimen_force);
+        v.set_r(SPECIMEN_FORCE_SENSOR, o.specimen_force_sensor);
         v.set_r(SPECIMEN_DISPLACEMENT, o.specimen_displacement);
         v.set_r(VALVE_FLOW, o.valve_flow);
         v.set_r(SPECIMEN_STIFFNESS, o.specimen_stiffness);

@@ -26,6 +26,7 @@ pub const SPECIMEN_STIFFNESS: u32 = 20;
 pub const SPECIMEN_HYSTERESIS: u32 = 21;
 pub const SPECIMEN_DISSIPATED_ENERGY: u32 = 22;
 pub const SPECIMEN_DAMAGE: u32 = 23;
+pub const SPECIMEN_FORCE_SENSOR: u32 = 24;
 // Table 1.
 pub const K_SV: u32 = 100;
 pub const OMEGA_SV: u32 = 101;
@@ -55,6 +56,10 @@ pub const NOISE_SAMPLE_PERIOD: u32 = 231;
 pub const NOISE_SEED: u32 = 232;
 pub const DRIFT_OFFSET: u32 = 233;
 pub const DRIFT_RATE: u32 = 234;
+// Load cell under the specimen.
+pub const LOAD_CELL_GAIN_ERROR: u32 = 235;
+pub const LOAD_CELL_NOISE_STD: u32 = 236;
+pub const LOAD_CELL_SEED: u32 = 237;
 // Bouc–Wen specimen.
 pub const BOUC_WEN_ALPHA: u32 = 240;
 pub const BOUC_WEN_YIELD_DISPLACEMENT: u32 = 241;
@@ -144,6 +149,8 @@ pub static VARIABLES: &[Variable] = &[
     output(CYLINDER_PRESSURE, "cylinder_pressure", "Pa", &[], "P_m: differential pressure in the cylinder, eq (2)"),
     output(SPECIMEN_FORCE, "specimen_force", "N", FORCE_IN,
         "D: reaction force of the specimen on the table, eq (7); positive opposes the table's motion"),
+    output(SPECIMEN_FORCE_SENSOR, "specimen_force_sensor", "N", FORCE_IN,
+        "Load-cell reading of D (specimen_force, or specimen_force_external for an external specimen): (1 + load_cell_gain_error) D plus the optional noise; equal to D by default"),
     output(SPECIMEN_DISPLACEMENT, "specimen_displacement", "m", &[], "Y_z: specimen (top mass) displacement, eq (6)"),
     output(VALVE_FLOW, "valve_flow", "m3/s", &[], "Q_m = K_sv w_sv^2/(s^2 + 2 zeta w_sv s + w_sv^2) V_e - C_al P_m: flow into the cylinder, eq (1)"),
     output(SPECIMEN_STIFFNESS, "specimen_stiffness", "N/m", &[],
@@ -223,6 +230,36 @@ pub static VARIABLES: &[Variable] = &[
     },
     param(DRIFT_OFFSET, "accelerometer_drift_offset", "m/s2", 0.0, "Accelerometer: constant offset of its signal"),
     param(DRIFT_RATE, "accelerometer_drift_rate", "m/s3", 0.0, "Accelerometer: drift of its signal per second of simulated time"),
+    Variable {
+        vr: LOAD_CELL_GAIN_ERROR,
+        name: "load_cell_gain_error",
+        kind: Kind::Real { unit: None, start: Some(0.0), min: Some(-0.5), max: Some(0.5) },
+        causality: Parameter,
+        variability: Fixed,
+        initial: None,
+        description: "Load cell: relative scale error, the reading is (1 + this) D (0 = exact)",
+        depends_on: None,
+    },
+    Variable {
+        vr: LOAD_CELL_NOISE_STD,
+        name: "load_cell_noise_std",
+        kind: Kind::Real { unit: Some("N"), start: Some(0.0), min: Some(0.0), max: None },
+        causality: Parameter,
+        variability: Fixed,
+        initial: None,
+        description: "Load cell: standard deviation of its white noise, held over accelerometer_noise_period (0 = off)",
+        depends_on: None,
+    },
+    Variable {
+        vr: LOAD_CELL_SEED,
+        name: "load_cell_seed",
+        kind: Kind::Integer { start: Some(1), min: Some(0), max: None },
+        causality: Parameter,
+        variability: Fixed,
+        initial: None,
+        description: "Load cell: seed of its noise, a stream separate from the accelerometer's",
+        depends_on: None,
+    },
     real(SPECIMEN_FREQUENCY, "specimen_frequency", "Hz", None, CalculatedParameter, Fixed,
         "sqrt(K_b/M_b)/2pi: natural frequency of the specimen on a fixed base (0 for none/external)"),
     real(OIL_COLUMN_FREQUENCY, "oil_column_frequency", "Hz", None, CalculatedParameter, Fixed,

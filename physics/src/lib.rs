@@ -94,7 +94,7 @@ pub use model::{
 pub use params::{Limits, PlantParams, TABLE1};
 pub use plant::{Plant, PlantConfig, DEFAULT_MAX_INTERNAL_STEP};
 pub use report::{Events, Outputs, StepReport, StrokeCrossing};
-pub use sensor::{standard_normal, Accelerometer};
+pub use sensor::{standard_normal, Accelerometer, LoadCell};
 pub use specimen::{
     specimen_frequency, specimen_stiffness, LinearSpecimen, Specimen, DEGRADING_SCENARIO, SPECIMEN_13_2HZ,
     SPECIMEN_3_9HZ, SPECIMEN_6_6HZ,

@@ -6,7 +6,7 @@ use crate::hysteretic::ElementState;
 use crate::model::{mat_vec, LinearModel, Vec9, E_B, E_J, N, P_M, Q_V, V_B, V_J, V_T, Y_T};
 use crate::params::{finite, positive, Limits, PlantParams};
 use crate::report::{Events, Outputs, StepReport, StrokeCrossing};
-use crate::sensor::Accelerometer;
+use crate::sensor::{Accelerometer, LoadCell};
 use crate::specimen::Specimen;
 use serde::{Deserialize, Serialize};
 
@@ -21,6 +21,9 @@ pub struct PlantConfig {
     pub limits: Limits,
     /// Accelerometer noise and drift.
     pub sensor: Accelerometer,
+    /// Load-cell scale error and noise.
+    #[serde(default)]
+    pub load_cell: LoadCell,
 }
 
 impl Default for PlantConfig {
@@ -31,6 +34,7 @@ impl Default for PlantConfig {
             specimen: Specimen::None,
             limits: Limits::default(),
             sensor: Accelerometer::default(),
+            load_cell: LoadCell::default(),
         }
     }
 }
@@ -41,7 +45,8 @@ impl PlantConfig {
         self.params.validate()?;
         self.specimen.validate()?;
         self.limits.validate()?;
-        self.sensor.validate()
+        self.sensor.validate()?;
+        self.load_cell.validate()
     }
 }
 
@@ -226,6 +231,7 @@ impl Plant {
             piston_velocity: x[V_T] + x[V_J],
             cylinder_pressure: x[P_M],
             specimen_force: d,
+            specimen_force_sensor: self.cfg.load_cell.measure(self.time, d, self.cfg.sensor.noise_sample_period),
             specimen_displacement: y_z,
             specimen_velocity: v_z,
             specimen_stiffness: stiffness,

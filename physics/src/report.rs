@@ -111,6 +111,8 @@ pub struct Outputs {
     /// D \[N\], eq (7): force of the specimen on the table, positive opposing
     /// its motion (the external force for `Specimen::External`).
     pub specimen_force: f64,
+    /// Load-cell reading of D \[N\]: (1 + gain error)·D plus noise (equal to D by default).
+    pub specimen_force_sensor: f64,
     /// Y_z \[m\] (0 without a simulated specimen).
     pub specimen_displacement: f64,
     /// Ẏ_z \[m/s\] (0 without a simulated specimen).

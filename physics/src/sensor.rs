@@ -113,3 +113,45 @@ impl RngCore for SplitMix64 {
         }
     }
 }
+
+/// Load cell under the specimen: D_sensor(t) = (1 + ε)·D(t) + σ·n_k.
+///
+/// ε is a relative scale (calibration) error, n_k a standard normal sample
+/// held over the accelerometer's `noise_sample_period` and drawn, like the
+/// accelerometer's, as a pure function of (`seed`, k), from a stream of its own
+/// (so equal seeds do not give correlated noises). Off by default, in which
+/// case the reading equals D exactly.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LoadCell {
+    /// `load_cell_gain_error` \[-\]: relative scale error ε (0 = exact).
+    pub gain_error: f64,
+    /// `load_cell_noise_std` \[N\]: standard deviation σ of the white noise (0 = off).
+    pub noise_std: f64,
+    /// `load_cell_seed`: seed of the noise sequence.
+    pub seed: u64,
+}
+
+/// Separates the load cell's noise stream from the accelerometer's.
+const LOAD_CELL_STREAM: u64 = 0x4C4F_4144_4345_4C4C;
+
+impl LoadCell {
+    /// Checks the parameters; the error names the FMU variable and value.
+    pub fn validate(&self) -> Result<(), String> {
+        finite("load_cell_gain_error", self.gain_error, "")?;
+        if self.gain_error <= -1.0 {
+            return Err(format!("load_cell_gain_error = {} must be > -1 (a scale of 1 + it)", self.gain_error));
+        }
+        non_negative("load_cell_noise_std", self.noise_std, "N")
+    }
+
+    /// The reading at time `t` for true base force `d`; `period` is the
+    /// noise sample period \[s\].
+    pub fn measure(&self, t: f64, d: f64, period: f64) -> f64 {
+        let scaled = if self.gain_error == 0.0 { d } else { (1.0 + self.gain_error) * d };
+        if self.noise_std == 0.0 {
+            return scaled;
+        }
+        let k = (t / period + 1e-6).floor() as i64;
+        scaled + self.noise_std * standard_normal(self.seed ^ LOAD_CELL_STREAM, k)
+    }
+}

@@ -5,7 +5,11 @@
 //!   plant.piston_displacement       → controller.piston_displacement
 //!   plant.table_acceleration_sensor → controller.table_acceleration
 //!   plant.cylinder_pressure         → controller.cylinder_pressure
+//!   plant.specimen_force_sensor     → controller.specimen_force_measured
 //!   controller.valve_command        → plant.valve_command
+//!
+//! The load cell's reading is always connected; only `compensator = load_cell`
+//! uses it, so the other compensators run exactly as without it.
 //!
 //! Gauss–Seidel (default): at t_n read the plant's outputs, set them on the
 //! controller, read the controller's outputs (direct feedthrough: they already
@@ -26,10 +30,11 @@
 //!   plant.table_acceleration  → specimen.table_acceleration
 //!   specimen.base_force       → plant.specimen_force_external
 //! `base_force` depends only on the table's displacement and velocity, while
-//! the plant's `table_acceleration`, `table_acceleration_sensor` and
-//! `specimen_force` depend directly on `specimen_force_external`. Gauss–Seidel
+//! the plant's `table_acceleration`, `table_acceleration_sensor`,
+//! `specimen_force` and `specimen_force_sensor` depend directly on
+//! `specimen_force_external`. Gauss–Seidel
 //! at t_n: plant outputs → specimen displacement, velocity → specimen
-//! base_force → plant force; plant acceleration, sensor and force again →
+//! base_force → plant force; plant acceleration, sensors and force again →
 //! specimen acceleration; then the controller as above; step plant,
 //! controller, specimen. Jacobi: all three FMUs' outputs as they stand, then
 //! every input, then step all three. The force is held over each step either
@@ -57,11 +62,12 @@ impl MasterKind {
     }
 }
 
-/// Plant outputs read at every point; the first three feed the controller.
-pub const PLANT_OUTPUTS: [&str; 6] = [
+/// Plant outputs read at every point; the first four feed the controller.
+pub const PLANT_OUTPUTS: [&str; 7] = [
     "piston_displacement",
     "table_acceleration_sensor",
     "cylinder_pressure",
+    "specimen_force_sensor",
     "table_acceleration",
     "specimen_force",
     "table_displacement",
@@ -70,8 +76,9 @@ pub const PLANT_OUTPUTS: [&str; 6] = [
 pub const PLANT_VELOCITY: &str = "table_velocity";
 /// Specimen outputs read at every point; the first feeds the plant.
 pub const SPECIMEN_OUTPUTS: [&str; 1] = ["base_force"];
-/// Controller inputs, fed from `PLANT_OUTPUTS[0..3]` in this order.
-pub const CONTROLLER_INPUTS: [&str; 3] = ["piston_displacement", "table_acceleration", "cylinder_pressure"];
+/// Controller inputs, fed from `PLANT_OUTPUTS[0..4]` in this order.
+pub const CONTROLLER_INPUTS: [&str; 4] =
+    ["piston_displacement", "table_acceleration", "cylinder_pressure", "specimen_force_measured"];
 /// Controller outputs read at every point; the first feeds the plant.
 pub const CONTROLLER_OUTPUTS: [&str; 5] =
     ["valve_command", "displacement_reference", "disturbance_estimate", "dob_command", "acceleration_reference_used"];
@@ -149,7 +156,7 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
     // Value references once, buffers once: the loop below allocates nothing.
     let mut plant_names: Vec<&str> = PLANT_OUTPUTS.to_vec();
     if spec.is_some() {
-        plant_names.push(PLANT_VELOCITY); // index 6, after table_displacement (5)
+        plant_names.push(PLANT_VELOCITY); // index 7, after table_displacement (6)
     }
     let n_p = plant_names.len();
     let p_out = s.plant.vrs(&plant_names)?;
@@ -168,14 +175,17 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
             f.vrs(&SPECIMEN_OUTPUTS)?,
             [s.plant.vr("specimen_force_external")?],
             [s.plant.vr("table_acceleration_sensor")?],
-            s.plant.vrs(&["table_acceleration", "specimen_force"])?,
+            s.plant.vrs(&["specimen_force_sensor", "table_acceleration", "specimen_force"])?,
         ),
         None => (vec![], [0], vec![], [0], [0], vec![]),
     };
-    // y_p holds PLANT_OUTPUTS in order: [1] sensor, [3] acceleration, [4] force,
-    // [5] displacement, [6] velocity; the specimen's inputs are [5..7] and [3].
+    // y_p holds PLANT_OUTPUTS in order: [1] sensor, [3] load cell, [4] acceleration,
+    // [5] force, [6] displacement, [7] velocity; the specimen's inputs are [6..8] and [4].
     debug_assert_eq!(&PLANT_OUTPUTS[1], &"table_acceleration_sensor");
-    debug_assert_eq!(&PLANT_OUTPUTS[3..6], &["table_acceleration", "specimen_force", "table_displacement"]);
+    debug_assert_eq!(
+        &PLANT_OUTPUTS[3..7],
+        &["specimen_force_sensor", "table_acceleration", "specimen_force", "table_displacement"]
+    );
 
     let rows = s.steps + 1;
     let mut time = Vec::with_capacity(rows);
@@ -199,26 +209,26 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
         match (s.kind, &spec) {
             (MasterKind::GaussSeidel, None) => {
                 plant.get_real(&p_out, &mut y_p[..n_p])?;
-                ctrl.set_real(&c_in, &y_p[..3])?;
+                ctrl.set_real(&c_in, &y_p[..4])?;
                 ctrl.get_real(&c_out, &mut y_c)?;
                 plant.set_real(&p_in, &y_c[..1])?;
             }
             (MasterKind::Jacobi, None) => {
                 plant.get_real(&p_out, &mut y_p[..n_p])?;
                 ctrl.get_real(&c_out, &mut y_c)?;
-                ctrl.set_real(&c_in, &y_p[..3])?;
+                ctrl.set_real(&c_in, &y_p[..4])?;
                 plant.set_real(&p_in, &y_c[..1])?;
             }
             (MasterKind::GaussSeidel, Some(sp)) => {
                 plant.get_real(&p_out, &mut y_p[..n_p])?;
-                sp.set_real(&s_pos, &y_p[5..7])?;
+                sp.set_real(&s_pos, &y_p[6..8])?;
                 sp.get_real(&s_out, &mut y_s)?;
                 plant.set_real(&p_force, &y_s[..1])?;
                 // These depend directly on the force just set.
                 plant.get_real(&p_sensor, &mut y_p[1..2])?;
-                plant.get_real(&p_acc_force, &mut y_p[3..5])?;
-                sp.set_real(&s_acc, &y_p[3..4])?;
-                ctrl.set_real(&c_in, &y_p[..3])?;
+                plant.get_real(&p_acc_force, &mut y_p[3..6])?;
+                sp.set_real(&s_acc, &y_p[4..5])?;
+                ctrl.set_real(&c_in, &y_p[..4])?;
                 ctrl.get_real(&c_out, &mut y_c)?;
                 plant.set_real(&p_in, &y_c[..1])?;
             }
@@ -226,10 +236,10 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
                 plant.get_real(&p_out, &mut y_p[..n_p])?;
                 ctrl.get_real(&c_out, &mut y_c)?;
                 sp.get_real(&s_out, &mut y_s)?;
-                sp.set_real(&s_pos, &y_p[5..7])?;
-                sp.set_real(&s_acc, &y_p[3..4])?;
+                sp.set_real(&s_pos, &y_p[6..8])?;
+                sp.set_real(&s_acc, &y_p[4..5])?;
                 plant.set_real(&p_force, &y_s[..1])?;
-                ctrl.set_real(&c_in, &y_p[..3])?;
+                ctrl.set_real(&c_in, &y_p[..4])?;
                 plant.set_real(&p_in, &y_c[..1])?;
             }
         }

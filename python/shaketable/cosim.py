@@ -204,17 +204,20 @@ class Slave:
         return arr
 
 
-# Columns recorded in closed loop. The first three plant columns are, in this
+# Columns recorded in closed loop. The first four plant columns are, in this
 # order, the controller's sensor inputs, so one buffer row feeds both calls.
+# The load cell (specimen_force_sensor) is always connected; only
+# compensator = load_cell uses it.
 PLANT_OUT = [
     "piston_displacement",
     "table_acceleration_sensor",
     "cylinder_pressure",
+    "specimen_force_sensor",
     "table_acceleration",
     "specimen_force",
     "table_displacement",
 ]
-CTRL_SENSORS = ["piston_displacement", "table_acceleration", "cylinder_pressure"]
+CTRL_SENSORS = ["piston_displacement", "table_acceleration", "cylinder_pressure", "specimen_force_measured"]
 # valve_command first: its cell feeds the plant's input.
 CTRL_OUT = [
     "valve_command",
@@ -306,7 +309,7 @@ def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, mas
                 pa = pbase + n * prow
                 ca = cbase + n * crow
                 s = p_get(pc, pvr_a, np_, pa)          # plant outputs at t_n
-                s |= c_set(cc, cin_a, 3, pa)           # -> controller sensors
+                s |= c_set(cc, cin_a, 4, pa)           # -> controller sensors
                 s |= c_get(cc, cvr_a, nc, ca)          # controller outputs at t_n
                 s |= p_set(pc, pin_a, 1, ca)           # valve_command -> plant
                 s |= p_step(pc, t, hn, 1)
@@ -320,7 +323,7 @@ def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, mas
                 ca = cbase + n * crow
                 s = p_get(pc, pvr_a, np_, pa)          # plant outputs at t_n
                 s |= c_get(cc, cvr_a, nc, ca)          # controller outputs at t_n (inputs of t_(n-1))
-                s |= c_set(cc, cin_a, 3, pa)
+                s |= c_set(cc, cin_a, 4, pa)
                 s |= p_set(pc, pin_a, 1, ca)
                 s |= p_step(pc, t, hn, 1)
                 s |= c_step(cc, t, hn, 1)
@@ -343,15 +346,15 @@ def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, mas
 def _run_with_specimen(plant, ctrl, spec, plant_out, P, C, points, sizes, master):
     """The loop of run_closed_loop with the specimen FMU (initialized instances)."""
     n_steps = len(points)
-    assert plant_out[1] == "table_acceleration_sensor" and plant_out[3:7] == [
-        "table_acceleration", "specimen_force", "table_displacement", PLANT_VELOCITY]
+    assert plant_out[1] == "table_acceleration_sensor" and plant_out[3:8] == [
+        "specimen_force_sensor", "table_acceleration", "specimen_force", "table_displacement", PLANT_VELOCITY]
     S = np.zeros((n_steps, len(SPECIMEN_OUT)))
     np_, nc, ns = P.shape[1], C.shape[1], S.shape[1]
     bufs = {  # keep the arrays alive while their addresses are used
         "pvr": plant.vr_array(plant_out), "pin": plant.vr_array(["valve_command"]),
         "pforce": plant.vr_array(["specimen_force_external"]),
         "psens": plant.vr_array(["table_acceleration_sensor"]),
-        "paccf": plant.vr_array(["table_acceleration", "specimen_force"]),
+        "paccf": plant.vr_array(["specimen_force_sensor", "table_acceleration", "specimen_force"]),
         "cin": ctrl.vr_array(CTRL_SENSORS), "cvr": ctrl.vr_array(CTRL_OUT),
         "spos": spec.vr_array(["table_displacement", "table_velocity"]),
         "sacc": spec.vr_array(["table_acceleration"]), "sout": spec.vr_array(SPECIMEN_OUT),
@@ -375,13 +378,13 @@ def _run_with_specimen(plant, ctrl, spec, plant_out, P, C, points, sizes, master
             t, hn = points[n], sizes[n]
             pa, ca, sa = pbase + n * prow, cbase + n * crow, sbase + n * srow
             s = p_get(pc, pvr_a, np_, pa)          # plant outputs at t_n
-            s |= s_set(sc, spos_a, 2, pa + 40)     # table displacement, velocity -> specimen
+            s |= s_set(sc, spos_a, 2, pa + 48)     # table displacement, velocity -> specimen
             s |= s_get(sc, sout_a, ns, sa)         # base force at t_n
             s |= p_set(pc, pforce_a, 1, sa)        # -> plant specimen_force_external
-            s |= p_get(pc, psens_a, 1, pa + 8)     # sensor, acceleration, force again:
-            s |= p_get(pc, paccf_a, 2, pa + 24)    # they depend directly on that force
-            s |= s_set(sc, sacc_a, 1, pa + 24)     # table acceleration -> specimen
-            s |= c_set(cc, cin_a, 3, pa)           # -> controller sensors
+            s |= p_get(pc, psens_a, 1, pa + 8)     # sensors, acceleration, force again:
+            s |= p_get(pc, paccf_a, 3, pa + 24)    # they depend directly on that force
+            s |= s_set(sc, sacc_a, 1, pa + 32)     # table acceleration -> specimen
+            s |= c_set(cc, cin_a, 4, pa)           # -> controller sensors
             s |= c_get(cc, cvr_a, nc, ca)          # controller outputs at t_n
             s |= p_set(pc, pin_a, 1, ca)           # valve_command -> plant
             s |= p_step(pc, t, hn, 1)
@@ -396,10 +399,10 @@ def _run_with_specimen(plant, ctrl, spec, plant_out, P, C, points, sizes, master
             s = p_get(pc, pvr_a, np_, pa)          # every output at t_n, as it stands
             s |= c_get(cc, cvr_a, nc, ca)
             s |= s_get(sc, sout_a, ns, sa)
-            s |= s_set(sc, spos_a, 2, pa + 40)     # then every input
-            s |= s_set(sc, sacc_a, 1, pa + 24)
+            s |= s_set(sc, spos_a, 2, pa + 48)     # then every input
+            s |= s_set(sc, sacc_a, 1, pa + 32)
             s |= p_set(pc, pforce_a, 1, sa)
-            s |= c_set(cc, cin_a, 3, pa)
+            s |= c_set(cc, cin_a, 4, pa)
             s |= p_set(pc, pin_a, 1, ca)
             s |= p_step(pc, t, hn, 1)
             s |= c_step(cc, t, hn, 1)

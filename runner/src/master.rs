@@ -1,4 +1,4 @@
-//! The co-simulation master: two FMUs, four connections, a fixed
+//! The co-simulation master: two FMUs, five connections, a fixed
 //! communication step h, and t = n·h at every point (never accumulated).
 //!
 //! Connections (plant → controller, and back):

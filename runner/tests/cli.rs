@@ -197,3 +197,60 @@ fn info_lists_both_fmus_variables() {
         assert!(stdout.contains(s), "info does not mention {s}");
     }
 }
+
+/// The scenarios of `scenarios/compensators.toml` whose names are in `keep`
+/// (with its header), as a new file in `dir`.
+fn compensator_subset(dir: &Path, keep: &[&str]) -> PathBuf {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/compensators.toml")).unwrap();
+    let mut parts = text.split("[[scenario]]");
+    let mut out = parts.next().unwrap().to_owned();
+    for p in parts.filter(|p| keep.iter().any(|k| p.contains(&format!("name = \"{k}\"")))) {
+        out += "[[scenario]]";
+        out += p;
+    }
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join("subset.toml");
+    std::fs::write(&path, out).unwrap();
+    path
+}
+
+#[test]
+fn load_cell_keeps_stiff_specimens_within_half_a_db_of_the_bare_table() {
+    // The target of docs/compensators.md on the nominal plant, Gauss–Seidel,
+    // the full 40 s test (the metric's Welch bins need it): the three hardest
+    // specimens (the interaction grows with frequency) stay within 0.5 dB of the
+    // bare table under load_cell. Measured: +0.03, +0.07, −0.19 dB (seed 2005),
+    // so a regression of the filter or its wiring by a few percent shows. The
+    // paper's DOB on the same specimens is > 5 dB off, so the check can fail.
+    let dir = tmp("load-cell");
+    let file = compensator_subset(&dir, &["bare", "13.2Hz", "14.3Hz", "20Hz"]);
+    let worst = |comp: &str| {
+        let out = dir.join(comp);
+        ok(&[
+            "paper",
+            "--no-csv",
+            "--seed",
+            "2005",
+            "--scenarios",
+            file.to_str().unwrap(),
+            "--set",
+            &format!("controller.compensator={comp}"),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let m = metrics(&out);
+        let sc = m["scenarios"].as_array().unwrap().clone();
+        sc.iter()
+            .filter(|s| s["name"] != "bare")
+            .map(|s| (s["name"].as_str().unwrap().to_owned(), s["vs_bare"]["max_signed_db"].as_f64().unwrap()))
+            .collect::<Vec<_>>()
+    };
+    let lc = worst("load_cell");
+    assert_eq!(lc.len(), 3);
+    for (name, db) in &lc {
+        assert!(db.abs() <= 0.5, "load_cell, {name}: {db:+.2} dB vs the bare table (target 0.5)");
+    }
+    let dob = worst("dob");
+    assert!(dob.iter().all(|(_, db)| db.abs() > 5.0), "the paper's DOB: {dob:?}");
+}

@@ -75,6 +75,7 @@ CONNECTIONS = {
     ("plant", "piston_displacement", "controller", "piston_displacement"),
     ("plant", "table_acceleration_sensor", "controller", "table_acceleration"),
     ("plant", "cylinder_pressure", "controller", "cylinder_pressure"),
+    ("plant", "specimen_force_sensor", "controller", "specimen_force_measured"),
     ("controller", "valve_command", "plant", "valve_command"),
 }
 PLANT_COLS = [f"plant.{n}" for n in PLANT_OUT]
@@ -146,7 +147,7 @@ def _enum_values(fmu, values):
 def test_ssp_sources_build_validate_and_match_the_scenario(tmp_path, plant_fmu, controller_fmu):
     """ssp/build.py packs every ssp/<Name>/; each archive validates against the
     SSP 1.0 schema (fmpy's read_ssd); ShakingTableDob carries the two FMUs of
-    target/fmu byte for byte, the four connections, and the scenario above as
+    target/fmu byte for byte, the five connections, and the scenario above as
     its ParameterBindings; a rebuild gives the same bytes."""
     from fmpy.ssp.ssd import read_ssd
 

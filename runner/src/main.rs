@@ -10,8 +10,10 @@
 //! plots.
 
 mod batch;
+mod calibrate;
 mod csv;
 mod fmu;
+mod identify;
 mod master;
 mod metrics;
 mod packaging;
@@ -56,6 +58,9 @@ enum Command {
     Paper(PaperArgs),
     /// Runs one scenario (or the scenarios of a file) and writes its CSV and metrics.json
     Run(RunArgs),
+    /// Identifies the actuator's K_sv, K_a and C_al from one run on the table as configured
+    /// (bare or loaded) and writes them as a --nominal file for run and paper
+    Calibrate(CalibrateArgs),
     /// Lists the FMUs' variables as their modelDescription.xml declares them
     Info,
 }
@@ -102,6 +107,34 @@ struct Common {
     /// Scenarios run in parallel [default: the number of cores]
     #[arg(long, value_name = "N")]
     jobs: Option<usize>,
+    /// Nominal actuator parameters from `shaketable calibrate` (lines controller.NAME=VALUE),
+    /// applied before every --set
+    #[arg(long, value_name = "FILE")]
+    nominal: Option<PathBuf>,
+}
+
+impl Common {
+    /// The --nominal file's assignments, then the --set ones.
+    fn all_sets(&self) -> Result<Vec<Assignment>> {
+        let mut sets = match &self.nominal {
+            Some(p) => calibrate::read_fragment(p)?,
+            None => vec![],
+        };
+        sets.extend(self.sets.iter().cloned());
+        Ok(sets)
+    }
+}
+
+#[derive(Args)]
+struct CalibrateArgs {
+    /// What stands on the table during the identification run: none, linear, degrading, 3.9, 6.6 or 13.2 (Hz)
+    #[arg(long, default_value = "none")]
+    specimen: Specimen,
+    /// The compensator during the run (controller.dob_enabled)
+    #[arg(long, value_enum, default_value = "on")]
+    dob: OnOff,
+    #[command(flatten)]
+    common: Common,
 }
 
 #[derive(Args)]
@@ -160,6 +193,7 @@ fn real_main(cli: &Cli) -> Result<()> {
         }
         Command::Paper(a) => batch_command(cli, &plant, &controller, None, &a.common, None),
         Command::Run(a) => batch_command(cli, &plant, &controller, specimen, &a.common, Some(a)),
+        Command::Calibrate(a) => calibrate_command(cli, &plant, &controller, a),
     }
 }
 
@@ -218,17 +252,7 @@ fn batch_command(
         }
     }
     let (file, no_csv_for) = scenario_list(common, run)?;
-    let record = common.reference_file.as_ref().map(|p| reference::read(p, common.units)).transpose()?;
-    let duration = common.duration.or(file.duration).or(record.as_ref().map(|r| r.duration())).unwrap_or(40.0);
-    let settings = Settings {
-        preset: common.preset.or(file.preset).unwrap_or(Preset::Tuned),
-        seed: common.seed.or(file.seed),
-        duration,
-        master: common.master.or(file.master).unwrap_or(MasterKind::GaussSeidel),
-        step: common.step.or(file.step),
-        external_reference: record.is_some(),
-        sets: common.sets.clone(),
-    };
+    let (settings, record) = settings(common, &file)?;
     let out_dir =
         common.out.clone().unwrap_or_else(|| PathBuf::from(if run.is_some() { "out/run" } else { "out/paper" }));
     let reference_text = match &record {
@@ -294,6 +318,58 @@ fn batch_command(
         wrote.push(format!("{} figures (SVG and PNG)", figures.len()));
     }
     println!("Wrote {} to {}/", wrote.join(", "), out_dir.display());
+    Ok(())
+}
+
+/// The run settings of `common` over those of `file`, and the external record if any.
+fn settings(common: &Common, file: &ScenarioFile) -> Result<(Settings, Option<reference::Record>)> {
+    let record = common.reference_file.as_ref().map(|p| reference::read(p, common.units)).transpose()?;
+    let duration = common.duration.or(file.duration).or(record.as_ref().map(|r| r.duration())).unwrap_or(40.0);
+    let settings = Settings {
+        preset: common.preset.or(file.preset).unwrap_or(Preset::Tuned),
+        seed: common.seed.or(file.seed),
+        duration,
+        master: common.master.or(file.master).unwrap_or(MasterKind::GaussSeidel),
+        step: common.step.or(file.step),
+        external_reference: record.is_some(),
+        sets: common.all_sets()?,
+    };
+    Ok((settings, record))
+}
+
+fn calibrate_command(cli: &Cli, plant: &Fmu, controller: &Fmu, a: &CalibrateArgs) -> Result<()> {
+    let common = &a.common;
+    if common.scenarios.is_some() {
+        anyhow::bail!(
+            "calibrate runs one record on the table as configured: use --specimen and --set, not --scenarios"
+        );
+    }
+    let file =
+        ScenarioFile { scenarios: vec![Scenario::from_flags(a.specimen, a.dob == OnOff::On)], ..Default::default() };
+    let (settings, record) = settings(common, &file)?;
+    let out_dir = common.out.clone().unwrap_or_else(|| PathBuf::from("out/calibrate"));
+    let b = Batch {
+        plant,
+        controller,
+        specimen: None,
+        settings,
+        scenarios: file.scenarios,
+        baseline: None,
+        no_csv_for: vec![],
+        out_dir: out_dir.clone(),
+        write_csv: false,
+        reference: record,
+        jobs: 1,
+        trace: cli.trace_fmi,
+    };
+    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let results = batch::run(&b)?;
+    let c = calibrate::from_run(controller, &results)?;
+    print!("{}", calibrate::table(&c));
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let path = out_dir.join("nominal.txt");
+    write_file(&path, &calibrate::fragment(&c.estimate, &command))?;
+    println!("Wrote {} (use it with: shaketable run|paper --nominal {})", path.display(), path.display());
     Ok(())
 }
 

@@ -254,3 +254,73 @@ fn load_cell_keeps_stiff_specimens_within_half_a_db_of_the_bare_table() {
     let dob = worst("dob");
     assert!(dob.iter().all(|(_, db)| db.abs() > 5.0), "the paper's DOB: {dob:?}");
 }
+
+/// The values `calibrate` wrote to `dir/nominal.txt`, by variable name.
+fn calibrated(dir: &Path) -> Vec<(String, f64)> {
+    std::fs::read_to_string(dir.join("nominal.txt"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| {
+            let (k, v) = l.split_once('=').unwrap();
+            (k.trim_start_matches("controller.").to_owned(), v.parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn calibrate_identifies_a_wrong_actuator_within_a_tenth_of_a_percent() {
+    // The plant's oil compliance 25 % above and its valve gain 10 % below the
+    // controller's nominal values. The regression of the flow balance on the
+    // actuator's own signals recovers them to 0.03 % here (the bias of the
+    // linear interpolation of Y_p and P_m between samples, felt mostly by the
+    // small K_a term: it carries 0.7 % of the flow); the target is 0.1 %.
+    // Then, with noise on both sensors (accelerometer 5e-3 m/s², i.e.
+    // 1e-4 (m/s²)/√Hz at 5 kHz; load cell 0.15 N, 3e-3 N/√Hz), a 6.6 Hz specimen
+    // and the load-cell compensator: the noise only enters through the loop,
+    // so the accuracy is the same (measured 0.03 % again).
+    let truth = [("dob_K_sv", 4.01e-4 * 0.9), ("dob_K_a", 1.42e-13 * 1.25), ("dob_C_al", 9.37e-12)];
+    let wrong = ["--set", "plant.K_a=1.775e-13", "--set", "plant.K_sv=3.609e-4"];
+    let noisy = [
+        "--specimen",
+        "6.6",
+        "--set",
+        "plant.accelerometer_noise_std=5e-3",
+        "--set",
+        "plant.load_cell_noise_std=0.15",
+        "--set",
+        "controller.compensator=load_cell",
+    ];
+    for (label, extra) in [("clean", &[][..]), ("noisy", &noisy[..])] {
+        let dir = tmp(&format!("calibrate-{label}"));
+        let mut args = vec!["calibrate", "--out", dir.to_str().unwrap()];
+        args.extend(wrong);
+        args.extend(extra);
+        let stdout = ok(&args);
+        assert!(stdout.contains("dob_K_a"), "{stdout}");
+        let got = calibrated(&dir);
+        for (name, want) in truth {
+            let v = got.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("{name} missing: {got:?}")).1;
+            let err = (v / want - 1.0).abs();
+            assert!(err < 1e-3, "{label}: {name} = {v:e}, truth {want:e}: {:.4} % off", 100.0 * err);
+        }
+    }
+}
+
+#[test]
+fn a_nominal_file_sets_the_controller_before_every_set() {
+    let dir = tmp("nominal");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("n.txt");
+    std::fs::write(&f, "# comment\ncontroller.dob_K_a=1.5e-13\n\ncontroller.dob_K_sv=4e-4\n").unwrap();
+    let out = dir.join("out");
+    let args = ["run", "--duration", "1", "--no-csv", "--no-baseline", "--nominal", f.to_str().unwrap()];
+    ok(&[&args[..], &["--set", "controller.dob_K_sv=3.9e-4", "--out", out.to_str().unwrap()]].concat());
+    let applied = metrics(&out)["scenarios"][0]["parameters"].to_string();
+    assert!(applied.contains("controller.dob_K_a = 1.5e-13"), "{applied}");
+    assert!(applied.contains("controller.dob_K_sv = 0.00039"), "{applied}");
+    std::fs::write(&f, "controller.dob_K_a\n").unwrap();
+    let bad = shaketable(&[&args[..], &["--out", out.to_str().unwrap()]].concat());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("line 1"), "{err}");
+}

@@ -216,7 +216,7 @@ pub static VARIABLES: &[Variable] = &[
         causality: Parameter,
         variability: Fixed,
         initial: None,
-        description: "n_d: samples of computation delay in the loop, lead tau_d = (n_d + 1/2) Ts in F; 0 for a Gauss-Seidel master, 1 for Jacobi",
+        description: "n_d: samples between sampling the inputs and the command acting on the plant, lead tau_d = (n_d + 1/2) Ts in F; 0 for a Gauss-Seidel master, 1 for a clean one-sample delay",
         depends_on: None,
     },
     ranged(LOAD_CELL_Q_F1, "load_cell_q_f1", "Hz", 450.0, 1e-3, 2500.0,

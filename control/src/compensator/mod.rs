@@ -85,9 +85,10 @@ pub struct CompensatorParams {
     pub c_j: f64,
     /// Nominal coupling stiffness `K_j` of g_c \[N/m\]. FMU: `dob_K_j`.
     pub k_j: f64,
-    /// Computation delay n_d of the loop in samples: 0 when the master feeds the
-    /// controller's output back in the same step (Gauss–Seidel), 1 for a Jacobi
-    /// master. FMU: `compensator_delay_samples`.
+    /// Samples n_d between sampling the inputs and the command acting on the
+    /// plant: 0 when the master feeds the controller's output back in the same
+    /// step (Gauss–Seidel), 1 for a clean one-sample computation delay.
+    /// FMU: `compensator_delay_samples`.
     pub delay_samples: u32,
     /// First corner of the load-cell Q, B(f; 7, 2) \[Hz\]. FMU: `load_cell_q_f1`.
     pub load_cell_q_f1: f64,

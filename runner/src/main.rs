@@ -17,6 +17,7 @@ mod identify;
 mod master;
 mod metrics;
 mod packaging;
+mod pilot;
 mod plots;
 mod reference;
 mod report;
@@ -111,6 +112,16 @@ struct Common {
     /// applied before every --set
     #[arg(long, value_name = "FILE")]
     nominal: Option<PathBuf>,
+    /// Before the full-amplitude runs, run each scenario at this fraction of the reference
+    /// and refuse if the valve command or specimen force grows in 30-1000 Hz
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.01)]
+    pilot_amplitude: f64,
+    /// Length of the pilot, s (the growth is fitted after the reference's ramp-in)
+    #[arg(long, value_name = "SECONDS", default_value_t = 8.0)]
+    pilot_seconds: f64,
+    /// Skip the low-level pilot (a warning is printed)
+    #[arg(long)]
+    no_pilot: bool,
 }
 
 impl Common {
@@ -276,6 +287,11 @@ fn batch_command(
         jobs: common.jobs.unwrap_or(cores),
         trace: cli.trace_fmi,
     };
+    if common.no_pilot {
+        eprintln!("shaketable: warning: --no-pilot: the runs are not checked for growing oscillation first");
+    } else {
+        pilot::check(&b, common.pilot_amplitude, common.pilot_seconds)?;
+    }
     let results = batch::run(&b)?;
     let command =
         std::env::args().map(|a| if a.contains(' ') { format!("{a:?}") } else { a }).collect::<Vec<_>>().join(" ");

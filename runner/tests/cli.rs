@@ -324,3 +324,53 @@ fn a_nominal_file_sets_the_controller_before_every_set() {
     let err = String::from_utf8_lossy(&bad.stderr);
     assert!(!bad.status.success() && err.contains("line 1"), "{err}");
 }
+
+/// A two-storey Specimen.fmu: a 177 kg storey at 50 Hz with 0.5 % damping
+/// (k = m (2π 50)², c = 2·0.005·√(k m)) under a soft 590 kg storey at 6.55 Hz.
+const TWO_STOREY: [&str; 16] = [
+    "--set",
+    "specimen.storeys=2",
+    "--set",
+    "specimen.m_1=177",
+    "--set",
+    "specimen.k_1=1.7469e7",
+    "--set",
+    "specimen.c_1=556.06",
+    "--set",
+    "specimen.m_2=590",
+    "--set",
+    "specimen.k_2=9.993e5",
+    "--set",
+    "specimen.c_2=48.56",
+    "--seed",
+    "2005",
+];
+
+#[test]
+fn the_pilot_refuses_a_high_mode_that_load_cell_destabilises() {
+    // Cancelling the base force lets the table feed the 50 Hz storey: at 1 %
+    // amplitude its band content grows at 0.61 1/s near 47 Hz, above the
+    // 0.2 1/s limit. Without compensation the same specimen is stable (and
+    // the thirteen SDOF specimens pass under every compensator: the load-cell
+    // target test above runs its pilot).
+    let dir = tmp("pilot");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["run", "--specimen-fmu", "--no-baseline", "--no-csv", "--out", dir.to_str().unwrap()];
+        args.extend(TWO_STOREY);
+        args.extend(extra);
+        shaketable(&args)
+    };
+    let refused = run(&["--set", "controller.compensator=load_cell", "--duration", "8"]);
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success(), "{err}");
+    let line = err.lines().find(|l| l.contains("controller.valve_command grows")).unwrap_or_else(|| panic!("{err}"));
+    assert!(line.contains("compensator load_cell"), "{line}");
+    let hz: f64 = line.split(" at ").nth(2).and_then(|s| s.split(' ').next()).unwrap().parse().unwrap();
+    assert!((40.0..60.0).contains(&hz), "{line}");
+    let off = run(&["--set", "controller.dob_enabled=false", "--duration", "8"]);
+    let err = String::from_utf8_lossy(&off.stderr);
+    assert!(off.status.success() && err.contains("no growing oscillation"), "{err}");
+    let skipped = run(&["--set", "controller.compensator=load_cell", "--duration", "8", "--no-pilot"]);
+    let err = String::from_utf8_lossy(&skipped.stderr);
+    assert!(skipped.status.success() && err.contains("warning: --no-pilot"), "{err}");
+}

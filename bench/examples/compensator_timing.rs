@@ -23,7 +23,7 @@ fn welch(x: &[f64], fs: f64) -> Vec<(f64, f64)> {
         let seg = &x[start..start + n];
         let mean = seg.iter().sum::<f64>() / n as f64;
         // DFT only at the bins up to 20 Hz.
-        for k in 0..=((20.0 / (fs / n as f64)) as usize + 1) {
+        for (k, acc) in out.iter_mut().enumerate().take((20.0 / (fs / n as f64)) as usize + 2) {
             let (mut re, mut im) = (0.0, 0.0);
             for i in 0..n {
                 let a = -2.0 * std::f64::consts::PI * (k * i % n) as f64 / n as f64;
@@ -31,7 +31,7 @@ fn welch(x: &[f64], fs: f64) -> Vec<(f64, f64)> {
                 re += v * a.cos();
                 im += v * a.sin();
             }
-            out[k] += re * re + im * im;
+            *acc += re * re + im * im;
         }
         segs += 1;
         start += step;
@@ -44,8 +44,7 @@ fn run(spec: Specimen, kind: CompensatorKind, n_d: u32, mode: u8) -> (Vec<f64>, 
     p.compensator.kind = kind;
     p.compensator.delay_samples = n_d;
     let mut c = Controller::new(&p).unwrap();
-    let mut sp = dob_control::SignalParams::default();
-    sp.seed = 2005;
+    let sp = dob_control::SignalParams { seed: 2005, ..Default::default() };
     let r = dob_control::signal::generate(&sp).unwrap();
     let mut pl = Plant::new(&PlantConfig { specimen: spec, ..Default::default() }, 0.0).unwrap();
     let mut acc = Vec::new();

@@ -263,8 +263,8 @@ mod tests {
         let theta = [4.01e-4, 1.42e-13, 9.37e-12];
         let y: Vec<f64> = (0..n).map(|i| theta[0] * c0[i] + theta[1] * c1[i] + theta[2] * c2[i]).collect();
         let e = least_squares(&[c0, c1, c2], &y).unwrap();
-        for i in 0..3 {
-            assert!((e.value[i] / theta[i] - 1.0).abs() < 1e-12, "θ{i} = {:e}", e.value[i]);
+        for (i, (v, t)) in e.value.iter().zip(theta).enumerate() {
+            assert!((v / t - 1.0).abs() < 1e-12, "θ{i} = {v:e}");
         }
         assert!(e.residual < 1e-12);
     }

@@ -62,6 +62,7 @@ fn check_filter(name: &str, h_d: &dyn Fn(f64) -> Complex, h: &dyn Fn(f64) -> Com
         worst_band = worst_band.max((h_d(w) / h(w) - Complex::ONE).abs());
         f += 0.25;
     }
+    println!("{name}: in band 0.5–20 Hz, worst |H_d/H − 1| = {worst_band:.3e}");
     assert!(worst_band <= 1e-4, "{name}: in band 0.5–20 Hz |H_d/H − 1| = {worst_band:e} > 1e-4");
     // Whole band up to 0.96 of Nyquist (there the warp is a factor 2.2 and beyond
     // it the prewarped formula diverges).

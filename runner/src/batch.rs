@@ -6,7 +6,7 @@ use crate::fmu::Fmu;
 use crate::master::{self, Recording, Setup};
 use crate::metrics::{self, Metrics};
 use crate::reference::{resample, Record};
-use crate::scenario::{resolve, Resolved, Scenario, Settings};
+use crate::scenario::{resolve, Assignment, Resolved, Scenario, Settings, Side};
 use crate::spectra::Psd;
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -190,15 +190,30 @@ fn finish(
 ) -> Result<Results> {
     let fs = 1.0 / h;
     let base_idx = baseline.and_then(|b| recs.iter().position(|(p, ..)| p.scenario.name == b));
-    let a_bare = match base_idx {
-        Some(i) => Some(series(&recs[i].1, "plant.table_acceleration", steps)?),
-        None => None,
+    // A scenario "X@c" (run under compensator c, `paper --compensators`) is
+    // compared with the baseline "B@c", the bare table under the same controller.
+    let bare_of = |name: &str| -> Option<usize> {
+        let b = baseline?;
+        match name.split_once(COMPENSATOR_SUFFIX) {
+            Some((_, c)) => recs.iter().position(|(p, ..)| p.scenario.name == format!("{b}{COMPENSATOR_SUFFIX}{c}")),
+            None => base_idx,
+        }
     };
+    let mut bares: Vec<(usize, Vec<f64>)> = vec![];
+    for (p, ..) in &recs {
+        if let Some(i) = bare_of(&p.scenario.name) {
+            if !bares.iter().any(|(j, _)| *j == i) {
+                bares.push((i, series(&recs[i].1, "plant.table_acceleration", steps)?));
+            }
+        }
+    }
     let mut outcomes = Vec::with_capacity(recs.len());
-    for (p, rec, csv) in recs {
+    let bare_for: Vec<Option<usize>> = recs.iter().map(|(p, ..)| bare_of(&p.scenario.name)).collect();
+    for ((p, rec, csv), bi) in recs.into_iter().zip(bare_for) {
         let a_table = series(&rec, "plant.table_acceleration", steps)?;
         let a_ref = series(&rec, "controller.acceleration_reference_used", steps)?;
-        let metrics = metrics::compute(&a_table, &a_ref, a_bare.as_deref(), fs, nperseg);
+        let a_bare = bi.and_then(|i| bares.iter().find(|(j, _)| *j == i)).map(|(_, a)| a.as_slice());
+        let metrics = metrics::compute(&a_table, &a_ref, a_bare, fs, nperseg);
         outcomes.push(Outcome {
             psd_table: metrics::psd(&a_table, fs, nperseg),
             psd_ref: metrics::psd(&a_ref, fs, nperseg),
@@ -212,6 +227,30 @@ fn finish(
         });
     }
     Ok(Results { outcomes, baseline: base_idx, h, steps, nperseg, wall: began.elapsed() })
+}
+
+/// Separates a scenario's name from the compensator it was copied for
+/// (`paper --compensators`): `13.2Hz-dob@load_cell`.
+pub const COMPENSATOR_SUFFIX: &str = "@";
+
+/// The compensators `paper --compensators` adds beside the paper's DOB.
+pub const EXTRA_COMPENSATORS: [&str; 2] = ["dob_corrected", "load_cell"];
+
+/// Copies of every scenario with the compensation on (and of the baseline),
+/// one per extra compensator, named `<name>@<compensator>`.
+pub fn with_compensators(scenarios: &[Scenario]) -> Vec<Scenario> {
+    let mut out = scenarios.to_vec();
+    for c in EXTRA_COMPENSATORS {
+        for s in scenarios.iter().filter(|s| s.dob != Some(false)) {
+            let mut x = s.clone();
+            x.name = format!("{}{COMPENSATOR_SUFFIX}{c}", s.name);
+            x.title = format!("{}, {c}", s.title);
+            x.group = format!("{}{COMPENSATOR_SUFFIX}{c}", s.group);
+            x.sets.push(Assignment::new(Side::Controller, "compensator", c));
+            out.push(x);
+        }
+    }
+    out
 }
 
 /// A DOB off/on pair of one group, with its benefit.

@@ -150,6 +150,11 @@ struct CalibrateArgs {
 
 #[derive(Args)]
 struct PaperArgs {
+    /// Also run every scenario with the compensation on under dob_corrected and load_cell
+    /// (copies named <scenario>@<compensator>, each compared with the bare table under the
+    /// same compensator), beside the paper's DOB and no compensation
+    #[arg(long)]
+    compensators: bool,
     #[command(flatten)]
     common: Common,
 }
@@ -202,8 +207,8 @@ fn real_main(cli: &Cli) -> Result<()> {
             print!("{}", info(&controller));
             Ok(())
         }
-        Command::Paper(a) => batch_command(cli, &plant, &controller, None, &a.common, None),
-        Command::Run(a) => batch_command(cli, &plant, &controller, specimen, &a.common, Some(a)),
+        Command::Paper(a) => batch_command(cli, &plant, &controller, None, &a.common, None, a.compensators),
+        Command::Run(a) => batch_command(cli, &plant, &controller, specimen, &a.common, Some(a), false),
         Command::Calibrate(a) => calibrate_command(cli, &plant, &controller, a),
     }
 }
@@ -255,6 +260,7 @@ fn batch_command(
     specimen: Option<&Fmu>,
     common: &Common,
     run: Option<&RunArgs>,
+    compensators: bool,
 ) -> Result<()> {
     let began = Instant::now();
     if specimen.is_none() {
@@ -262,7 +268,10 @@ fn batch_command(
             anyhow::bail!("--set {a}: the specimen FMU is used only by `run --specimen-fmu`");
         }
     }
-    let (file, no_csv_for) = scenario_list(common, run)?;
+    let (mut file, no_csv_for) = scenario_list(common, run)?;
+    if compensators {
+        file.scenarios = batch::with_compensators(&file.scenarios);
+    }
     let (settings, record) = settings(common, &file)?;
     let out_dir =
         common.out.clone().unwrap_or_else(|| PathBuf::from(if run.is_some() { "out/run" } else { "out/paper" }));

@@ -374,3 +374,32 @@ fn the_pilot_refuses_a_high_mode_that_load_cell_destabilises() {
     let err = String::from_utf8_lossy(&skipped.stderr);
     assert!(skipped.status.success() && err.contains("warning: --no-pilot"), "{err}");
 }
+
+#[test]
+fn paper_compensators_adds_each_compensator_against_its_own_bare_table() {
+    // `paper --compensators` runs every scenario also under dob_corrected and
+    // load_cell; each copy is compared with the bare table under the same
+    // compensator. The paper-DOB rows are the same numbers as without the flag.
+    let dir = tmp("paper-compensators");
+    let file = compensator_subset(&dir, &["bare", "13.2Hz"]);
+    let paper = |extra: &[&str], out: &str| {
+        let out = dir.join(out);
+        let mut args = vec!["paper", "--no-csv", "--seed", "2005", "--scenarios", file.to_str().unwrap()];
+        args.extend(extra);
+        args.extend(["--out", out.to_str().unwrap()]);
+        ok(&args);
+        metrics(&out)["scenarios"].as_array().unwrap().clone()
+    };
+    let db = |sc: &[serde_json::Value], name: &str| {
+        let s = sc.iter().find(|s| s["name"] == name).unwrap_or_else(|| panic!("no scenario {name}"));
+        s["vs_bare"]["max_signed_db"].as_f64().unwrap()
+    };
+    let with = paper(&["--compensators"], "with");
+    let without = paper(&[], "without");
+    assert_eq!(with.len(), 6);
+    assert_eq!(db(&with, "13.2Hz"), db(&without, "13.2Hz"));
+    assert!(db(&with, "13.2Hz").abs() > 3.0);
+    assert_eq!(db(&with, "bare@load_cell"), 0.0);
+    assert!(db(&with, "13.2Hz@load_cell").abs() <= 0.5, "{}", db(&with, "13.2Hz@load_cell"));
+    assert!(db(&with, "13.2Hz@dob_corrected").abs() <= 0.5, "{}", db(&with, "13.2Hz@dob_corrected"));
+}

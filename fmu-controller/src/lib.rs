@@ -17,7 +17,7 @@
 pub mod variables;
 
 use dob_control::signal::{self, SignalParams};
-use dob_control::{Controller, ControllerParams, DobParams, Inputs, Outputs};
+use dob_control::{CompensatorKind, CompensatorParams, Controller, ControllerParams, DobParams, Inputs, Outputs};
 use fmi2_shell::{Log, Model, StepTime, Values};
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex, Weak};
@@ -62,9 +62,10 @@ fn builtin_signal(p: &SignalParams) -> Result<Arc<Vec<f64>>, String> {
     Ok(sig)
 }
 
-/// The controller parameters the variables describe.
-pub fn params(v: &Values) -> ControllerParams {
-    ControllerParams {
+/// The controller parameters the variables describe; `Err` for an unknown
+/// `compensator` value.
+pub fn params(v: &Values) -> Result<ControllerParams, String> {
+    Ok(ControllerParams {
         k_ad: v.r(K_AD),
         k_ta: v.r(K_TA),
         k_pr: v.r(K_PR),
@@ -94,7 +95,22 @@ pub fn params(v: &Values) -> ControllerParams {
             k_a: v.r(DOB_K_A),
             c_al: v.r(DOB_C_AL),
         },
-    }
+        compensator: compensator_params(v)?,
+    })
+}
+
+fn compensator_params(v: &Values) -> Result<CompensatorParams, String> {
+    Ok(CompensatorParams {
+        kind: CompensatorKind::from_value(v.i(COMPENSATOR))?,
+        c_j: v.r(DOB_C_J),
+        k_j: v.r(DOB_K_J),
+        // The variable's range (0..=10) is checked by the shell on set.
+        delay_samples: v.i(COMPENSATOR_DELAY_SAMPLES).max(0) as u32,
+        load_cell_q_f1: v.r(LOAD_CELL_Q_F1),
+        load_cell_q_f2: v.r(LOAD_CELL_Q_F2),
+        corrected_q_f: v.r(DOB_CORRECTED_Q_F),
+        corrected_piston_pole_hz: v.r(DOB_CORRECTED_PISTON_POLE),
+    })
 }
 
 /// The built-in signal's parameters the variables describe.
@@ -123,6 +139,7 @@ impl DobController {
             piston_displacement: v.r(PISTON_DISPLACEMENT),
             table_acceleration: v.r(TABLE_ACCELERATION),
             cylinder_pressure: v.r(CYLINDER_PRESSURE),
+            specimen_force_measured: v.r(SPECIMEN_FORCE_MEASURED),
         }
     }
 
@@ -174,7 +191,7 @@ impl Model for DobController {
     }
 
     fn new(v: &Values) -> Result<Self, String> {
-        let p = params(v);
+        let p = params(v)?;
         let ctrl = Controller::new(&p)?;
         let mut c =
             DobController { ctrl, ts: p.ts, k_next: 0, elapsed: 0.0, held: Outputs::default(), builtin: reference(v)? };
@@ -226,8 +243,9 @@ impl Model for DobController {
     }
 
     fn restored(&mut self, v: &Values) -> Result<(), String> {
-        params(v).validate()?;
-        if *self.ctrl.params() != params(v) {
+        let p = params(v)?;
+        p.validate()?;
+        if *self.ctrl.params() != p {
             return Err("its controller was built from other parameters than the ones it holds".into());
         }
         if !(self.elapsed.is_finite() && self.elapsed >= 0.0)

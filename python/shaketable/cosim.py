@@ -218,6 +218,8 @@ class Slave:
 SENSORS = [
     ("piston_displacement", "piston_displacement", False),
     ("table_acceleration_sensor", "table_acceleration", True),
+    # The load cell: always connected; only compensator = load_cell reads it.
+    ("specimen_force_sensor", "specimen_force_measured", True),
     ("cylinder_pressure", "cylinder_pressure", False),
 ]
 # Columns recorded in closed loop. The first plant columns are, in this order,

@@ -6,7 +6,7 @@ use crate::fmu::Fmu;
 use crate::master::{self, Recording, Setup};
 use crate::metrics::{self, Metrics};
 use crate::reference::{resample, Record};
-use crate::scenario::{resolve, Resolved, Scenario, Settings};
+use crate::scenario::{resolve, Assignment, Resolved, Scenario, Settings, Side};
 use crate::spectra::Psd;
 use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
@@ -111,11 +111,16 @@ pub fn run(b: &Batch) -> Result<Results> {
     match &b.baselines {
         Baselines::None => {}
         Baselines::Named(name) => {
-            let i = planned
-                .iter()
-                .position(|p| &p.scenario.name == name)
-                .ok_or_else(|| anyhow!("the baseline {name:?} is not one of the scenarios"))?;
-            base_of.fill(Some(i));
+            let find = |n: &str| planned.iter().position(|p| p.scenario.name == n);
+            let i = find(name).ok_or_else(|| anyhow!("the baseline {name:?} is not one of the scenarios"))?;
+            // A copy "X@c" (`paper --compensators`) is compared with "B@c",
+            // the bare table under the same compensator.
+            for (k, p) in planned.iter().enumerate() {
+                base_of[k] = match p.scenario.name.split_once(COMPENSATOR_SUFFIX) {
+                    Some((_, c)) => find(&format!("{name}{COMPENSATOR_SUFFIX}{c}")).or(Some(i)),
+                    None => Some(i),
+                };
+            }
         }
         Baselines::Derived => {
             for i in 0..b.scenarios.len() {
@@ -283,6 +288,30 @@ fn finish(
     }
     let baseline = base_of.first().copied().flatten();
     Ok(Results { outcomes, baseline, baselines: Baselines::None, h, steps, nperseg, wall: began.elapsed() })
+}
+
+/// Separates a scenario's name from the compensator it was copied for
+/// (`paper --compensators`): `13.2Hz-dob@load_cell`.
+pub const COMPENSATOR_SUFFIX: &str = "@";
+
+/// The compensators `paper --compensators` adds beside the paper's DOB.
+pub const EXTRA_COMPENSATORS: [&str; 2] = ["dob_corrected", "load_cell"];
+
+/// Copies of every scenario with the compensation on (and of the baseline),
+/// one per extra compensator, named `<name>@<compensator>`.
+pub fn with_compensators(scenarios: &[Scenario]) -> Vec<Scenario> {
+    let mut out = scenarios.to_vec();
+    for c in EXTRA_COMPENSATORS {
+        for s in scenarios.iter().filter(|s| s.dob != Some(false)) {
+            let mut x = s.clone();
+            x.name = format!("{}{COMPENSATOR_SUFFIX}{c}", s.name);
+            x.title = format!("{}, {c}", s.title);
+            x.group = format!("{}{COMPENSATOR_SUFFIX}{c}", s.group);
+            x.sets.push(Assignment::new(Side::Controller, "compensator", c));
+            out.push(x);
+        }
+    }
+    out
 }
 
 /// A DOB off/on pair of one group, with its benefit.

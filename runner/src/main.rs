@@ -10,12 +10,15 @@
 //! plots.
 
 mod batch;
+mod calibrate;
 mod csv;
 mod fmu;
+mod identify;
 mod label;
 mod master;
 mod metrics;
 mod packaging;
+mod pilot;
 mod plots;
 mod reference;
 mod report;
@@ -57,6 +60,9 @@ enum Command {
     Paper(PaperArgs),
     /// Runs one scenario (or the scenarios of a file) and writes its CSV and metrics.json
     Run(RunArgs),
+    /// Identifies the actuator's K_sv, K_a and C_al from one run on the table as configured
+    /// (bare or loaded) and writes them as a --nominal file for run and paper
+    Calibrate(CalibrateArgs),
     /// Lists the FMUs' variables as their modelDescription.xml declares them
     Info,
 }
@@ -108,10 +114,53 @@ struct Common {
     /// Scenarios run in parallel [default: the number of cores]
     #[arg(long, value_name = "N")]
     jobs: Option<usize>,
+    /// Nominal actuator parameters from `shaketable calibrate` (lines controller.NAME=VALUE),
+    /// applied before every --set
+    #[arg(long, value_name = "FILE")]
+    nominal: Option<PathBuf>,
+    /// Before the full-amplitude runs, run each scenario at this fraction of the reference
+    /// and refuse if the valve command or specimen force grows in 30-1000 Hz
+    #[arg(long, value_name = "FRACTION", default_value_t = 0.01)]
+    pilot_amplitude: f64,
+    /// Length of the pilot, s (the growth is fitted after the reference's ramp-in)
+    #[arg(long, value_name = "SECONDS", default_value_t = 8.0)]
+    pilot_seconds: f64,
+    /// Skip the low-level pilot (a warning is printed)
+    #[arg(long)]
+    no_pilot: bool,
+}
+
+impl Common {
+    /// The --nominal file's assignments, then the --set ones.
+    fn all_sets(&self) -> Result<Vec<Assignment>> {
+        let mut sets = match &self.nominal {
+            Some(p) => calibrate::read_fragment(p)?,
+            None => vec![],
+        };
+        sets.extend(self.sets.iter().cloned());
+        Ok(sets)
+    }
+}
+
+#[derive(Args)]
+struct CalibrateArgs {
+    /// What stands on the table during the identification run: none, linear, degrading, 3.9, 6.6 or 13.2 (Hz)
+    #[arg(long, default_value = "none")]
+    specimen: Specimen,
+    /// The compensator during the run (controller.dob_enabled)
+    #[arg(long, value_enum, default_value = "on")]
+    dob: OnOff,
+    #[command(flatten)]
+    common: Common,
 }
 
 #[derive(Args)]
 struct PaperArgs {
+    /// Also run every scenario with the compensation on under dob_corrected and load_cell
+    /// (copies named <scenario>@<compensator>, each compared with the bare table under the
+    /// same compensator), beside the paper's DOB and no compensation
+    #[arg(long)]
+    compensators: bool,
     #[command(flatten)]
     common: Common,
 }
@@ -190,8 +239,9 @@ fn real_main(cli: &Cli) -> Result<()> {
             }
             Ok(())
         }
-        Command::Paper(a) => batch_command(cli, &plant, &controller, None, &a.common, None),
-        Command::Run(a) => batch_command(cli, &plant, &controller, specimen, &a.common, Some(a)),
+        Command::Paper(a) => batch_command(cli, &plant, &controller, None, &a.common, None, a.compensators),
+        Command::Run(a) => batch_command(cli, &plant, &controller, specimen, &a.common, Some(a), false),
+        Command::Calibrate(a) => calibrate_command(cli, &plant, &controller, a),
     }
 }
 
@@ -236,6 +286,7 @@ fn batch_command(
     specimen: Option<&Fmu>,
     common: &Common,
     run: Option<&RunArgs>,
+    compensators: bool,
 ) -> Result<()> {
     let began = Instant::now();
     if specimen.is_none() {
@@ -243,18 +294,11 @@ fn batch_command(
             anyhow::bail!("--set {a}: the specimen FMU is used only by `run --specimen-fmu`");
         }
     }
-    let (file, baselines) = scenario_list(common, run)?;
-    let record = common.reference_file.as_ref().map(|p| reference::read(p, common.units)).transpose()?;
-    let duration = common.duration.or(file.duration).or(record.as_ref().map(|r| r.duration())).unwrap_or(40.0);
-    let settings = Settings {
-        preset: common.preset.or(file.preset).unwrap_or(Preset::Tuned),
-        seed: common.seed.or(file.seed),
-        duration,
-        master: common.master.or(file.master).unwrap_or(MasterKind::GaussSeidel),
-        step: common.step.or(file.step),
-        external_reference: record.is_some(),
-        sets: common.sets.clone(),
-    };
+    let (mut file, baselines) = scenario_list(common, run)?;
+    if compensators {
+        file.scenarios = batch::with_compensators(&file.scenarios);
+    }
+    let (settings, record) = settings(common, &file)?;
     let out_dir =
         common.out.clone().unwrap_or_else(|| PathBuf::from(if run.is_some() { "out/run" } else { "out/paper" }));
     let reference_text = match &record {
@@ -277,6 +321,11 @@ fn batch_command(
         jobs: common.jobs.unwrap_or(cores),
         trace: cli.trace_fmi,
     };
+    if common.no_pilot {
+        eprintln!("shaketable: warning: --no-pilot: the runs are not checked for growing oscillation first");
+    } else {
+        pilot::check(&b, common.pilot_amplitude, common.pilot_seconds)?;
+    }
     let results = batch::run(&b)?;
     let command =
         std::env::args().map(|a| if a.contains(' ') { format!("{a:?}") } else { a }).collect::<Vec<_>>().join(" ");
@@ -320,6 +369,57 @@ fn batch_command(
         wrote.push(format!("{} figures (SVG and PNG)", figures.len()));
     }
     println!("Wrote {} to {}/", wrote.join(", "), out_dir.display());
+    Ok(())
+}
+
+/// The run settings of `common` over those of `file`, and the external record if any.
+fn settings(common: &Common, file: &ScenarioFile) -> Result<(Settings, Option<reference::Record>)> {
+    let record = common.reference_file.as_ref().map(|p| reference::read(p, common.units)).transpose()?;
+    let duration = common.duration.or(file.duration).or(record.as_ref().map(|r| r.duration())).unwrap_or(40.0);
+    let settings = Settings {
+        preset: common.preset.or(file.preset).unwrap_or(Preset::Tuned),
+        seed: common.seed.or(file.seed),
+        duration,
+        master: common.master.or(file.master).unwrap_or(MasterKind::GaussSeidel),
+        step: common.step.or(file.step),
+        external_reference: record.is_some(),
+        sets: common.all_sets()?,
+    };
+    Ok((settings, record))
+}
+
+fn calibrate_command(cli: &Cli, plant: &Fmu, controller: &Fmu, a: &CalibrateArgs) -> Result<()> {
+    let common = &a.common;
+    if common.scenarios.is_some() {
+        anyhow::bail!(
+            "calibrate runs one record on the table as configured: use --specimen and --set, not --scenarios"
+        );
+    }
+    let file =
+        ScenarioFile { scenarios: vec![Scenario::from_flags(a.specimen, a.dob == OnOff::On)], ..Default::default() };
+    let (settings, record) = settings(common, &file)?;
+    let out_dir = common.out.clone().unwrap_or_else(|| PathBuf::from("out/calibrate"));
+    let b = Batch {
+        plant,
+        controller,
+        specimen: None,
+        settings,
+        scenarios: file.scenarios,
+        baselines: batch::Baselines::None,
+        out_dir: out_dir.clone(),
+        write_csv: false,
+        reference: record,
+        jobs: 1,
+        trace: cli.trace_fmi,
+    };
+    std::fs::create_dir_all(&out_dir).with_context(|| format!("creating {}", out_dir.display()))?;
+    let results = batch::run(&b)?;
+    let c = calibrate::from_run(controller, &results)?;
+    print!("{}", calibrate::table(&c));
+    let command = std::env::args().collect::<Vec<_>>().join(" ");
+    let path = out_dir.join("nominal.txt");
+    write_file(&path, &calibrate::fragment(&c.estimate, &command))?;
+    println!("Wrote {} (use it with: shaketable run|paper --nominal {})", path.display(), path.display());
     Ok(())
 }
 

@@ -339,3 +339,209 @@ fn a_scenario_file_name_gives_way_to_what_ran() {
     assert_eq!(s["name"], "6.6Hz-nodob");
     assert!(s["fmu_warnings"].to_string().contains("it ran as 6.6Hz-nodob"), "{s}");
 }
+
+/// The scenarios of `scenarios/compensators.toml` whose names are in `keep`
+/// (with its header), as a new file in `dir`.
+fn compensator_subset(dir: &Path, keep: &[&str]) -> PathBuf {
+    let text =
+        std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("scenarios/compensators.toml")).unwrap();
+    let mut parts = text.split("[[scenario]]");
+    let mut out = parts.next().unwrap().to_owned();
+    for p in parts.filter(|p| keep.iter().any(|k| p.contains(&format!("name = \"{k}\"")))) {
+        out += "[[scenario]]";
+        out += p;
+    }
+    std::fs::create_dir_all(dir).unwrap();
+    let path = dir.join("subset.toml");
+    std::fs::write(&path, out).unwrap();
+    path
+}
+
+#[test]
+fn load_cell_keeps_stiff_specimens_within_half_a_db_of_the_bare_table() {
+    // The target of docs/compensators.md on the nominal plant, Gauss–Seidel,
+    // the full 40 s test (the metric's Welch bins need it): the three hardest
+    // specimens (the interaction grows with frequency) stay within 0.5 dB of the
+    // bare table under load_cell. Measured: +0.03, +0.07, −0.19 dB (seed 2005),
+    // so a regression of the filter or its wiring by a few percent shows. The
+    // paper's DOB on the same specimens is > 5 dB off, so the check can fail.
+    let dir = tmp("load-cell");
+    let file = compensator_subset(&dir, &["bare", "13.2Hz", "14.3Hz", "20Hz"]);
+    let worst = |comp: &str| {
+        let out = dir.join(comp);
+        ok(&[
+            "paper",
+            "--no-csv",
+            "--seed",
+            "2005",
+            "--scenarios",
+            file.to_str().unwrap(),
+            "--set",
+            &format!("controller.compensator={comp}"),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let m = metrics(&out);
+        let sc = m["scenarios"].as_array().unwrap().clone();
+        sc.iter()
+            .filter(|s| s["name"] != "bare")
+            .map(|s| (s["name"].as_str().unwrap().to_owned(), s["vs_bare"]["max_signed_db"].as_f64().unwrap()))
+            .collect::<Vec<_>>()
+    };
+    let lc = worst("load_cell");
+    assert_eq!(lc.len(), 3);
+    for (name, db) in &lc {
+        assert!(db.abs() <= 0.5, "load_cell, {name}: {db:+.2} dB vs the bare table (target 0.5)");
+    }
+    let dob = worst("dob");
+    assert!(dob.iter().all(|(_, db)| db.abs() > 5.0), "the paper's DOB: {dob:?}");
+}
+
+/// The values `calibrate` wrote to `dir/nominal.txt`, by variable name.
+fn calibrated(dir: &Path) -> Vec<(String, f64)> {
+    std::fs::read_to_string(dir.join("nominal.txt"))
+        .unwrap()
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| {
+            let (k, v) = l.split_once('=').unwrap();
+            (k.trim_start_matches("controller.").to_owned(), v.parse().unwrap())
+        })
+        .collect()
+}
+
+#[test]
+fn calibrate_identifies_a_wrong_actuator_within_a_tenth_of_a_percent() {
+    // The plant's oil compliance 25 % above and its valve gain 10 % below the
+    // controller's nominal values. The regression of the flow balance on the
+    // actuator's own signals recovers them to 0.03 % here (the bias of the
+    // linear interpolation of Y_p and P_m between samples, felt mostly by the
+    // small K_a term: it carries 0.7 % of the flow); the target is 0.1 %.
+    // Then, with noise on both sensors (accelerometer 5e-3 m/s², i.e.
+    // 1e-4 (m/s²)/√Hz at 5 kHz; load cell 0.15 N, 3e-3 N/√Hz), a 6.6 Hz specimen
+    // and the load-cell compensator: the noise only enters through the loop,
+    // so the accuracy is the same (measured 0.03 % again).
+    let truth = [("dob_K_sv", 4.01e-4 * 0.9), ("dob_K_a", 1.42e-13 * 1.25), ("dob_C_al", 9.37e-12)];
+    let wrong = ["--set", "plant.K_a=1.775e-13", "--set", "plant.K_sv=3.609e-4"];
+    let noisy = [
+        "--specimen",
+        "6.6",
+        "--set",
+        "plant.accelerometer_noise_std=5e-3",
+        "--set",
+        "plant.load_cell_noise_std=0.15",
+        "--set",
+        "controller.compensator=load_cell",
+    ];
+    for (label, extra) in [("clean", &[][..]), ("noisy", &noisy[..])] {
+        let dir = tmp(&format!("calibrate-{label}"));
+        let mut args = vec!["calibrate", "--out", dir.to_str().unwrap()];
+        args.extend(wrong);
+        args.extend(extra);
+        let stdout = ok(&args);
+        assert!(stdout.contains("dob_K_a"), "{stdout}");
+        let got = calibrated(&dir);
+        for (name, want) in truth {
+            let v = got.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("{name} missing: {got:?}")).1;
+            let err = (v / want - 1.0).abs();
+            assert!(err < 1e-3, "{label}: {name} = {v:e}, truth {want:e}: {:.4} % off", 100.0 * err);
+        }
+    }
+}
+
+#[test]
+fn a_nominal_file_sets_the_controller_before_every_set() {
+    let dir = tmp("nominal");
+    std::fs::create_dir_all(&dir).unwrap();
+    let f = dir.join("n.txt");
+    std::fs::write(&f, "# comment\ncontroller.dob_K_a=1.5e-13\n\ncontroller.dob_K_sv=4e-4\n").unwrap();
+    let out = dir.join("out");
+    let args = ["run", "--duration", "1", "--no-csv", "--no-baseline", "--nominal", f.to_str().unwrap()];
+    ok(&[&args[..], &["--set", "controller.dob_K_sv=3.9e-4", "--out", out.to_str().unwrap()]].concat());
+    let applied = metrics(&out)["scenarios"][0]["parameters"].to_string();
+    assert!(applied.contains("controller.dob_K_a = 1.5e-13"), "{applied}");
+    assert!(applied.contains("controller.dob_K_sv = 0.00039"), "{applied}");
+    std::fs::write(&f, "controller.dob_K_a\n").unwrap();
+    let bad = shaketable(&[&args[..], &["--out", out.to_str().unwrap()]].concat());
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success() && err.contains("line 1"), "{err}");
+}
+
+/// A two-storey Specimen.fmu: a 177 kg storey at 50 Hz with 0.5 % damping
+/// (k = m (2π 50)², c = 2·0.005·√(k m)) under a soft 590 kg storey at 6.55 Hz.
+const TWO_STOREY: [&str; 16] = [
+    "--set",
+    "specimen.storeys=2",
+    "--set",
+    "specimen.m_1=177",
+    "--set",
+    "specimen.k_1=1.7469e7",
+    "--set",
+    "specimen.c_1=556.06",
+    "--set",
+    "specimen.m_2=590",
+    "--set",
+    "specimen.k_2=9.993e5",
+    "--set",
+    "specimen.c_2=48.56",
+    "--seed",
+    "2005",
+];
+
+#[test]
+fn the_pilot_refuses_a_high_mode_that_load_cell_destabilises() {
+    // Cancelling the base force lets the table feed the 50 Hz storey: at 1 %
+    // amplitude its band content grows at 0.61 1/s near 47 Hz, above the
+    // 0.2 1/s limit. Without compensation the same specimen is stable (and
+    // the thirteen SDOF specimens pass under every compensator: the load-cell
+    // target test above runs its pilot).
+    let dir = tmp("pilot");
+    let run = |extra: &[&str]| {
+        let mut args = vec!["run", "--specimen-fmu", "--no-baseline", "--no-csv", "--out", dir.to_str().unwrap()];
+        args.extend(TWO_STOREY);
+        args.extend(extra);
+        shaketable(&args)
+    };
+    let refused = run(&["--set", "controller.compensator=load_cell", "--duration", "8"]);
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert!(!refused.status.success(), "{err}");
+    let line = err.lines().find(|l| l.contains("controller.valve_command grows")).unwrap_or_else(|| panic!("{err}"));
+    assert!(line.contains("compensator load_cell"), "{line}");
+    let hz: f64 = line.split(" at ").nth(2).and_then(|s| s.split(' ').next()).unwrap().parse().unwrap();
+    assert!((40.0..60.0).contains(&hz), "{line}");
+    let off = run(&["--set", "controller.dob_enabled=false", "--duration", "8"]);
+    let err = String::from_utf8_lossy(&off.stderr);
+    assert!(off.status.success() && err.contains("no growing oscillation"), "{err}");
+    let skipped = run(&["--set", "controller.compensator=load_cell", "--duration", "8", "--no-pilot"]);
+    let err = String::from_utf8_lossy(&skipped.stderr);
+    assert!(skipped.status.success() && err.contains("warning: --no-pilot"), "{err}");
+}
+
+#[test]
+fn paper_compensators_adds_each_compensator_against_its_own_bare_table() {
+    // `paper --compensators` runs every scenario also under dob_corrected and
+    // load_cell; each copy is compared with the bare table under the same
+    // compensator. The paper-DOB rows are the same numbers as without the flag.
+    let dir = tmp("paper-compensators");
+    let file = compensator_subset(&dir, &["bare", "13.2Hz"]);
+    let paper = |extra: &[&str], out: &str| {
+        let out = dir.join(out);
+        let mut args = vec!["paper", "--no-csv", "--seed", "2005", "--scenarios", file.to_str().unwrap()];
+        args.extend(extra);
+        args.extend(["--out", out.to_str().unwrap()]);
+        ok(&args);
+        metrics(&out)["scenarios"].as_array().unwrap().clone()
+    };
+    let db = |sc: &[serde_json::Value], name: &str| {
+        let s = sc.iter().find(|s| s["name"] == name).unwrap_or_else(|| panic!("no scenario {name}"));
+        s["vs_bare"]["max_signed_db"].as_f64().unwrap()
+    };
+    let with = paper(&["--compensators"], "with");
+    let without = paper(&[], "without");
+    assert_eq!(with.len(), 6);
+    assert_eq!(db(&with, "13.2Hz"), db(&without, "13.2Hz"));
+    assert!(db(&with, "13.2Hz").abs() > 3.0);
+    assert_eq!(db(&with, "bare@load_cell"), 0.0);
+    assert!(db(&with, "13.2Hz@load_cell").abs() <= 0.5, "{}", db(&with, "13.2Hz@load_cell"));
+    assert!(db(&with, "13.2Hz@dob_corrected").abs() <= 0.5, "{}", db(&with, "13.2Hz@dob_corrected"));
+}

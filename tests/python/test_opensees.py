@@ -308,3 +308,17 @@ def test_sweep_cli_takes_a_specimen_factory(capsys, tmp_path):
                  "--specimen-factory", fac, "--out", str(tmp_path), "--dry-run"]) == 0
     keys = capsys.readouterr().out.split()
     assert len(keys) == 2 and all(f"/py:{fac}/" in k for k in keys), keys
+
+
+def test_the_load_cell_measures_the_opensees_base_force(plant_fmu, controller_fmu):
+    """With compensator = load_cell the OpenSees specimen's base force reaches
+    the controller through the plant's load cell: its reading is the base force
+    the master set at each point, bit for bit (the load cell's errors are off by
+    default), and the load-cell compensation acts on it (its command is not 0)."""
+    ctrl = {**CTRL, "compensator": "load_cell"}
+    out = run_closed_loop(plant_fmu, controller_fmu, EXTERNAL, ctrl, int(round(1.5 / H)),
+                          specimen=ex.linear_sdof_specimen())
+    d = out["base_force"]
+    assert np.all(np.isfinite(d)) and _peak(d) > 100.0
+    assert np.array_equal(out["specimen_force_sensor"], d)
+    assert _peak(out["dob_command"]) > 0.0

@@ -174,12 +174,23 @@ def default_fmu(name):
 
 
 def local_cluster(n_workers=2, threads_per_worker=1, **kw):
-    """The default cluster: worker processes on this machine."""
+    """The default cluster: worker processes on this machine.
+
+    The workers are started with SIGINT ignored (a disposition a child process
+    inherits, and that Python leaves in place), so that Ctrl-C stops the sweep
+    once, in this process, instead of also printing a traceback per worker.
+    """
+    import signal
+
     from distributed import LocalCluster
 
     kw.setdefault("dashboard_address", None)
     kw.setdefault("processes", True)
-    return LocalCluster(n_workers=n_workers, threads_per_worker=threads_per_worker, **kw)
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        return LocalCluster(n_workers=n_workers, threads_per_worker=threads_per_worker, **kw)
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def run_sweep(runs, out, plant=None, controller=None, client=None, scheduler=None, n_workers=2,

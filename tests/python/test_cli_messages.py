@@ -38,3 +38,27 @@ def test_packaging_reports_the_wrong_guid_probe_in_one_line(plant_fmu):
     passed = [l for l in r.stderr.splitlines() if "wrong-GUID probe passed" in l]
     assert len(passed) == 3, r.stderr  # one per FMU
     assert "fmi2Error" not in r.stderr and "does not match" not in r.stderr, r.stderr
+
+
+def test_ctrl_c_stops_a_dask_sweep_once_without_tracebacks(tmp_path, plant_fmu, controller_fmu):
+    """Was: on Ctrl-C each Dask worker printed a KeyboardInterrupt traceback before the clean message. Ctrl-C
+    in a terminal sends SIGINT to the whole foreground process group; here the sweep runs in a group of its
+    own and gets the same, once a first result is on disk."""
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "sweep"
+    p = subprocess.Popen([sys.executable, "-m", "shaketable.sweep", "--grid", "--freq", "1:20:12:log",
+                          "--mass-ratio", "0.05:0.5:8:log", "--duration", "40", "--out", str(out), "--no-progress"],
+                         cwd=ROOT, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    results = out / "results.jsonl"
+    deadline = time.monotonic() + 120
+    while not (results.exists() and results.read_text().count("\n") >= 2) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    os.killpg(p.pid, signal.SIGINT)
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 130, err[-3000:]
+    assert "Traceback" not in err and "KeyboardInterrupt" not in err, err[-3000:]
+    assert "interrupted:" in err and "the same command resumes" in err, err[-3000:]

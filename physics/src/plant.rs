@@ -370,9 +370,7 @@ impl Plant {
                         law,
                         &mut self.x,
                         &mut self.element,
-                        hs,
-                        v,
-                        varying,
+                        crate::plant_elements::SubStepOf { h: hs, v, varying },
                     );
                     if let Err(u) = done {
                         rep.unconverged = Some(Unconverged { time: ta + u.at, piece: u.piece });

@@ -132,21 +132,28 @@ impl System<1> for PlantSystem<'_> {
     }
 }
 
-/// Advances state `x` and the specimen's element `el` by `h` with the valve
-/// command `v` held. Returns the number of branch changes (Bouc–Wen kinks),
-/// or where the element's iteration failed. A `varying` sub-step (its length
-/// differs from the last one's) is integrated as a cut piece is, by the
-/// Taylor series of the balanced model, not by a new exponential.
+/// One sub-step: its length `h`, the valve command `v` held over it, and
+/// whether its length differs from the last one's (`varying`).
+pub(crate) struct SubStepOf {
+    pub h: f64,
+    pub v: f64,
+    pub varying: bool,
+}
+
+/// Advances state `x` and the specimen's element `el` over the sub-step `s`.
+/// Returns the number of branch changes (Bouc–Wen kinks), or where the
+/// element's iteration failed. A varying sub-step is integrated as a cut
+/// piece is, by the Taylor series of the balanced model, not by a new
+/// exponential.
 pub(crate) fn substep(
     model: &LinearModel,
     cache: &mut Cache,
     law: &Law,
     x: &mut Vec9,
     el: &mut ElementState,
-    h: f64,
-    v: f64,
-    varying: bool,
+    s: SubStepOf,
 ) -> Result<usize, hysteretic::Unconverged> {
+    let SubStepOf { h, v, varying } = s;
     let mut sys = if varying {
         PlantSystem { model, sub_step: None, balanced: cache.balanced(model), valve_command: v }
     } else {

@@ -32,7 +32,7 @@ def acceleration(csv):
 
 
 def run(runner, out, extra, specimen):
-    cmd = [runner, "--no-build", "run", "--seed", "2005", "--specimen", specimen, "--out", str(out)] + extra
+    cmd = [runner, "--no-build", "run", "--csv", "--seed", "2005", "--specimen", specimen, "--out", str(out)] + extra
     subprocess.run(cmd, check=True, capture_output=True)
     return acceleration(next(p for p in out.glob("*.csv")))
 
@@ -55,10 +55,15 @@ def main():
             bare = run(a.runner, d / "bare", extra + ["--no-baseline"], "none")
             f, dev = deviation_db(loaded, bare)
             worst = dev[np.argmax(np.abs(dev))]
-            ax.plot(f, dev, label=f"{label} (worst {worst:+.2f} dB)")
+            # dob_corrected dashed, so that it shows where it lies on load_cell.
+            ax.plot(f, dev, ls="--" if label == "dob_corrected" else "-", label=f"{label} (worst {worst:+.2f} dB)")
     ax.axhspan(-0.5, 0.5, color="0.85", zorder=0, label="±0.5 dB")
     ax.set_xscale("log")
     ax.set_xlim(0.5, 20)
+    # The band's ends and the decades between, as plain numbers.
+    ticks = [0.5, 1, 2, 5, 10, 20]
+    ax.set_xticks(ticks, [f"{t:g}" for t in ticks])
+    ax.set_xticks([], minor=True)
     ax.set_xlabel("frequency [Hz]")
     ax.set_ylabel("PSD deviation from the bare table [dB]")
     ax.set_title("13.2 Hz specimen (590 kg, ζ = 0.001), each compensator vs the bare table under it")

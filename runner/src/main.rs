@@ -321,12 +321,16 @@ fn batch_command(
         jobs: common.jobs.unwrap_or(cores),
         trace: cli.trace_fmi,
     };
+    let mut pilot_warning = None;
     if common.no_pilot {
         eprintln!("shaketable: warning: --no-pilot: the runs are not checked for growing oscillation first");
     } else {
-        pilot::check(&b, common.pilot_amplitude, common.pilot_seconds)?;
+        pilot_warning = pilot::check(&b, common.pilot_amplitude, common.pilot_seconds)?;
     }
     let results = batch::run(&b)?;
+    if let Some(w) = pilot_warning {
+        eprintln!("shaketable: warning: {w}");
+    }
     let command =
         std::env::args().map(|a| if a.contains(' ') { format!("{a:?}") } else { a }).collect::<Vec<_>>().join(" ");
     let mut info = report::RunInfo {

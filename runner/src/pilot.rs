@@ -152,8 +152,10 @@ pub fn findings(r: &Results, t0: f64) -> Vec<(String, Growth)> {
 }
 
 /// Runs the pilot for the scenarios of `b` at `amplitude` (fraction of the
-/// reference) for `seconds`; `Err` names each growing oscillation.
-pub fn check(b: &Batch, amplitude: f64, seconds: f64) -> Result<()> {
+/// reference) for `seconds`; `Err` names each growing oscillation. `Ok(Some)`
+/// is a warning for the caller to print once the full run has been accepted
+/// (a run too short for a pilot).
+pub fn check(b: &Batch, amplitude: f64, seconds: f64) -> Result<Option<String>> {
     if !(amplitude > 0.0 && amplitude <= 1.0) {
         bail!("--pilot-amplitude {amplitude} must be in (0, 1]");
     }
@@ -161,8 +163,11 @@ pub fn check(b: &Batch, amplitude: f64, seconds: f64) -> Result<()> {
     // The full run's signal, only scaled and cut short: the ramp-in stays, the
     // ramp-out is not reached.
     let full = settings.duration;
-    settings.duration = seconds.min(full);
     let ramp = 2.0f64.min(full / 4.0);
+    // Never into the ramp-out: a signal fading out is not a steady level, and
+    // a nonlinear specimen's harmonics then change in ways that read as growth.
+    let seconds = seconds.min(full - ramp);
+    settings.duration = seconds;
     let c = |n: &str, v: String| Assignment::new(Side::Controller, n, v);
     let rms = b
         .settings
@@ -189,13 +194,12 @@ pub fn check(b: &Batch, amplitude: f64, seconds: f64) -> Result<()> {
         ..*b
     };
     let t0 = ramp + 0.5;
-    if seconds.min(full) < t0 + 2.5 {
-        eprintln!(
-            "shaketable: warning: the pilot needs at least {} s (ramp-in, then four 1 s frames); {} s is too short, no pilot run",
-            t0 + 2.5,
-            seconds.min(full)
-        );
-        return Ok(());
+    if seconds < t0 + 2.5 {
+        return Ok(Some(format!(
+            "the pilot needs at least {} s before the signal's ramp-out (ramp-in, then four 1 s frames); \
+             this run gives {seconds} s, so no pilot was run",
+            t0 + 2.5
+        )));
     }
     let r = batch::run(&pilot)?;
     let found = findings(&r, t0);
@@ -206,7 +210,7 @@ pub fn check(b: &Batch, amplitude: f64, seconds: f64) -> Result<()> {
             BAND_HZ.0,
             BAND_HZ.1
         );
-        return Ok(());
+        return Ok(None);
     }
     let lines: Vec<String> = found
         .iter()

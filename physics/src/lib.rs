@@ -41,7 +41,7 @@
 //! [`Plant::step`]); so are the hysteretic force of a Bouc–Wen specimen and
 //! the damage of an energy-degrading one, whose extra states are advanced by
 //! a fourth-order Hermite scheme that stops at the kinks of the Bouc–Wen law
-//! (`hysteretic.rs`). [`BoucWenSpring`] is that scheme alone, under a
+//! (`element/`). [`BoucWenSpring`] is that scheme alone, under a
 //! prescribed deformation.
 //!
 //! # Limits and sensor
@@ -66,28 +66,26 @@
 //! assert!(plant.outputs(0.0).table_velocity > 0.0);
 //! ```
 
-mod bouc_wen;
 mod building;
-mod building_step;
 mod cache;
-mod damage;
 mod discretise;
-mod hysteretic;
+mod element;
+mod linalg;
 pub mod model;
 mod params;
 mod plant;
-mod plant_elements;
 mod report;
 mod sensor;
 mod specimen;
 mod taylor;
 mod varying;
 
-pub use bouc_wen::{BoucWen, BoucWenSpring, BOUC_WEN_DEFAULT};
 pub use building::{
     BaseMotion, Building, BuildingOutputs, ShearBuilding, Storey, BUILDING_MAX_INTERNAL_STEP, MAX_STOREYS, STOREY_6_6HZ,
 };
-pub use damage::{EnergyDamage, ENERGY_DAMAGE_DEFAULT};
+pub use element::bouc_wen::{BoucWen, BOUC_WEN_DEFAULT};
+pub use element::damage::{EnergyDamage, ENERGY_DAMAGE_DEFAULT};
+pub use element::BoucWenSpring;
 pub use model::{
     coupling_mode, modes, oil_column_mode, oil_column_stiffness, rigid_oil_column_frequency, steady_piston_velocity,
     two_mass_frequencies, LinearModel, Mode,

@@ -122,7 +122,7 @@ pub struct Mode {
 /// entries span 17 decades), one [`Mode`] per complex pair or real pole,
 /// sorted by frequency. Zero eigenvalues (free table position) are omitted.
 pub fn modes(p: &PlantParams, s: &Specimen) -> Vec<Mode> {
-    let (ab, _) = crate::discretise::balance(&LinearModel::new(p, s).a);
+    let (ab, _) = crate::linalg::balance(&LinearModel::new(p, s).a);
     let scale = ab.abs().max();
     let mut out: Vec<Mode> = ab
         .complex_eigenvalues()

@@ -1,8 +1,8 @@
 //! The specimen on the table: paper eqs (6)-(7) and its variants.
 
-use crate::bouc_wen::BoucWen;
-use crate::damage::EnergyDamage;
-use crate::hysteretic::Law;
+use crate::element::bouc_wen::BoucWen;
+use crate::element::damage::EnergyDamage;
+use crate::element::Law;
 use crate::params::{finite, non_negative, positive};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;

@@ -18,7 +18,7 @@
 //! which is the accuracy of the scaling-and-squaring exponential.
 //! Longer or stiffer pieces (ν > 1) are left to the exponential.
 
-use crate::discretise::balance;
+use crate::linalg::balance;
 use crate::model::{mat_vec, LinearModel, Mat, Vec9};
 
 /// Largest ‖B‖₁ L for which the series are used.

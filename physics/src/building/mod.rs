@@ -28,16 +28,18 @@
 //! floors do not drift from the table. For this motion the linear building
 //! is integrated exactly (matrix exponential). Bouc–Wen storeys add their
 //! hysteretic force like the plant's Bouc–Wen specimen (see
-//! [`crate::hysteretic`]): fourth order, cut at the sign changes of each
+//! [`crate::element`]): fourth order, cut at the sign changes of each
 //! storey's δ̇ and z. The outputs (drifts, forces, D) use the inputs at
 //! the communication point itself, so D depends directly on the table's
 //! displacement and velocity.
 
-use crate::bouc_wen::BoucWen;
-use crate::building_step::{BuildingModel, BuildingSystem, StepCache};
-use crate::hysteretic::{self, ElementState};
+use crate::element::bouc_wen::BoucWen;
+use crate::element::{self, ElementState};
 use crate::params::{finite, non_negative, positive};
 use serde::{Deserialize, Serialize};
+use step::{BuildingModel, BuildingSystem, StepCache};
+
+mod step;
 
 /// Largest number of storeys.
 pub const MAX_STOREYS: usize = 10;
@@ -291,7 +293,7 @@ impl ShearBuilding {
     }
 
     /// Relative state over the step, then re-anchored absolute state.
-    fn integrate(&mut self, h: f64, base: BaseMotion) -> Result<(), hysteretic::Unconverged> {
+    fn integrate(&mut self, h: f64, base: BaseMotion) -> Result<(), element::Unconverged> {
         let n = self.cfg.storeys.len();
         let model = self.model.get_or_insert_with(|| BuildingModel::new(&self.cfg).expect("validated in new"));
         let mut u = model.relative(&self.x, &self.xd, base.displacement, base.velocity);
@@ -300,8 +302,8 @@ impl ShearBuilding {
         for k in 0..subs as u64 {
             let mut sys = BuildingSystem::new(model, &mut self.cache, hs, base.acceleration);
             if model.hysteretic() {
-                hysteretic::advance(&mut sys, &model.laws, &mut u, &mut self.el, hs)
-                    .map_err(|e| hysteretic::Unconverged { at: k as f64 * hs + e.at, piece: e.piece })?;
+                element::advance(&mut sys, &model.laws, &mut u, &mut self.el, hs)
+                    .map_err(|e| element::Unconverged { at: k as f64 * hs + e.at, piece: e.piece })?;
             } else {
                 u = sys.linear_step(&u);
             }

@@ -5,9 +5,9 @@
 //! 0): Ẋ = A X + b_a Ÿ_t + Σ_j b_j F_j, where F_j is storey j's hysteretic
 //! force (added to its shear V_j).
 
-use crate::building::{Building, MAX_STOREYS};
+use super::{Building, MAX_STOREYS};
 use crate::discretise::canonical;
-use crate::hysteretic::{Kin, Law, Piece, System};
+use crate::element::{Kin, Law, Piece, System};
 use nalgebra::{DMatrix, SMatrix, SVector};
 use std::array::from_fn;
 use std::sync::Arc;
@@ -74,7 +74,7 @@ impl BuildingModel {
                 (best, f)
             }
         });
-        if !norm.is_finite() || norm * crate::building::BUILDING_MAX_INTERNAL_STEP * NS as f64 > MAX_SCALED_NORM {
+        if !norm.is_finite() || norm * super::BUILDING_MAX_INTERNAL_STEP * NS as f64 > MAX_SCALED_NORM {
             let above = if floor < n { format!(", k_{0}, c_{0}", floor + 1) } else { String::new() };
             return Err(format!(
                 "the storeys give the building a rate of {norm:e} 1/s at floor {floor}, too stiff to integrate; check m_{floor}, k_{floor}, c_{floor}{above}"

@@ -18,7 +18,7 @@
 //! E_ref → ∞ (allowed here: d ≡ 0) the specimen is linear. Ė = C_b δ̇² is
 //! smooth, so this model has no kinks and its integration needs no event
 //! location. The plant integrates E together with the linear part (see
-//! [`crate::hysteretic`]), with the stiffness loss −K_b0 d(E) δ as the extra
+//! [`crate::element`]), with the stiffness loss −K_b0 d(E) δ as the extra
 //! force.
 
 use crate::params::finite;

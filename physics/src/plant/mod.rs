@@ -1,14 +1,18 @@
 //! The plant: configuration, state, time stepping and outputs.
 
 use crate::cache::Cache;
-use crate::discretise::Discretisation;
-use crate::hysteretic::ElementState;
-use crate::model::{mat_vec, LinearModel, Vec9, E_B, E_J, N, P_M, Q_V, V_B, V_J, V_T, Y_T};
+use crate::element::ElementState;
+use crate::model::{LinearModel, Vec9, E_B, E_J, N, P_M, Q_V, V_B, V_J, V_T, Y_T};
 use crate::params::{finite, positive, Limits, PlantParams};
 use crate::report::{Events, Outputs, StepReport, StrokeCrossing, Unconverged};
 use crate::sensor::{Accelerometer, LoadCell};
 use crate::specimen::Specimen;
+use integrable::check_integrable;
 use serde::{Deserialize, Serialize};
+use substep::SubStepOf;
+
+mod integrable;
+mod substep;
 
 /// Everything that defines a plant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -362,35 +366,19 @@ impl Plant {
         self.last_step = Some(hs);
         for i in 0..n {
             let ta = a + i as f64 * hs;
-            match (&law, &self.cfg.specimen) {
-                (Some(law), _) => {
-                    let done = crate::plant_elements::substep(
-                        model,
-                        &mut self.cache,
-                        law,
-                        &mut self.x,
-                        &mut self.element,
-                        crate::plant_elements::SubStepOf { h: hs, v, varying },
-                    );
-                    if let Err(u) = done {
-                        rep.unconverged = Some(Unconverged { time: ta + u.at, piece: u.piece });
-                        return;
-                    }
-                }
-                (None, s @ Specimen::Degrading { .. }) => {
-                    let (c, dh) = self.cache.canonical(model, hs);
-                    degrading_substep(model, &c.d, dh, s, &mut self.x, ta, v);
-                }
-                (None, Specimen::External) if varying => self.x = self.cache.varying_step(model, hs, &self.x, v, f),
-                (None, Specimen::External) => {
-                    let d = self.cache.exact(model, hs);
-                    self.x = mat_vec(&d.phi, &self.x) + d.g_v * v + d.g_f * f;
-                }
-                (None, _) if varying => self.x = self.cache.varying_step(model, hs, &self.x, v, 0.0),
-                (None, _) => {
-                    let d = self.cache.exact(model, hs);
-                    self.x = mat_vec(&d.phi, &self.x) + d.g_v * v;
-                }
+            let s = SubStepOf { h: hs, v, f, ta, varying };
+            let done = substep::substep(
+                model,
+                &mut self.cache,
+                &self.cfg.specimen,
+                law.as_ref(),
+                &mut self.x,
+                &mut self.element,
+                s,
+            );
+            if let Err(u) = done {
+                rep.unconverged = Some(Unconverged { time: ta + u.at, piece: u.piece });
+                return;
             }
             let y_p = self.x[Y_T] + self.x[E_J];
             let beyond = y_p.abs() > stroke;
@@ -401,175 +389,4 @@ impl Plant {
             self.beyond_stroke = beyond;
         }
     }
-}
-
-/// One sub-step of a degrading specimen, of length `d.h + dh` from `ta`:
-/// exact over d.h (the canonical step, at whose end K_b is evaluated), then
-/// extended by dh to first order.
-fn degrading_substep(m: &LinearModel, d: &Discretisation, dh: f64, s: &Specimen, x: &mut Vec9, ta: f64, v: f64) {
-    let mut x1 = mat_vec(&d.phi, x) + d.g_v * v;
-    let tb = ta + d.h;
-    let inside = s.drifting(ta + 0.5 * d.h);
-    let (k0, k0d) = (s.stiffness_change(ta), s.stiffness_rate(ta, inside));
-    let (k1, k1d) = (s.stiffness_change(tb), s.stiffness_rate(tb, inside));
-    let mut f_end = 0.0;
-    if k0 != 0.0 || k1 != 0.0 || k0d != 0.0 || k1d != 0.0 {
-        f_end = hermite(d, x, &mut x1, [k0, k0d, k1, k1d]);
-    }
-    if dh != 0.0 {
-        // dx/dh = ẋ at the end of the step.
-        let xdot = mat_vec(&m.a, &x1) + m.b_v * v + m.b_f * f_end;
-        x1.axpy(dh, &xdot, 1.0);
-    }
-    *x = x1;
-}
-
-/// Adds the effect of F(t) = ΔK(t)·e_b(t) (e_b = Y_t − Y_z) to `x1`, given
-/// x0 and `k` = \[ΔK(t0), ΔK'(t0), ΔK(t1), ΔK'(t1)\]. F is interpolated by the
-/// cubic Hermite polynomial through F and F' = ΔK' e_b + ΔK ė_b at both ends;
-/// the end values depend linearly on x1 through (e_b, ė_b), which gives a 2×2
-/// linear system. Returns F(t1).
-fn hermite(d: &Discretisation, x0: &Vec9, x1: &mut Vec9, k: [f64; 4]) -> f64 {
-    let [k0, k0d, k1, k1d] = k;
-    let f0 = k0 * x0[E_B];
-    let f0d = k0d * x0[E_B] + k0 * x0[V_B];
-    x1.axpy(f0, &d.h00, 1.0);
-    x1.axpy(f0d, &d.h10, 1.0);
-    // x1 = y + (h01 k1 + h11 k1d) p + h11 k1 q, with p = e_b(t1), q = ė_b(t1).
-    let (a11, a12) = (d.h01[E_B] * k1 + d.h11[E_B] * k1d, d.h11[E_B] * k1);
-    let (a21, a22) = (d.h01[V_B] * k1 + d.h11[V_B] * k1d, d.h11[V_B] * k1);
-    let (y1, y2) = (x1[E_B], x1[V_B]);
-    let det = (1.0 - a11) * (1.0 - a22) - a12 * a21;
-    let p = ((1.0 - a22) * y1 + a12 * y2) / det;
-    let q = ((1.0 - a11) * y2 + a21 * y1) / det;
-    x1.axpy(k1 * p, &d.h01, 1.0);
-    x1.axpy(k1d * p + k1 * q, &d.h11, 1.0);
-    k1 * p
-}
-
-/// Largest ‖A‖·h the scaling-and-squaring exponential is asked to handle:
-/// about 50 squarings. Table 1 gives about 1e7 at 0.2 ms.
-const MAX_SCALED_NORM: f64 = 1e15;
-
-/// Refuses parameter combinations so stiff (or so large) that the matrix
-/// exponential of one internal step would overflow or take unbounded time,
-/// naming the parameters that set the offending entry.
-fn check_integrable(cfg: &PlantConfig, m: &LinearModel, h: f64) -> Result<(), String> {
-    let too_stiff = |m: &LinearModel| {
-        let norm = largest_entry(m).0;
-        !(norm.is_finite() && norm * h * (crate::model::N as f64) <= MAX_SCALED_NORM)
-    };
-    if !too_stiff(m) {
-        return Ok(());
-    }
-    let (norm, entry) = largest_entry(m);
-    // The parameters that set the rate: those whose typical value alone
-    // (Table 1, the paper's 6.6 Hz specimen) makes the plant integrable;
-    // failing that, those the offending entry depends on.
-    let mut culprits: Vec<String> = parameters(cfg)
-        .iter()
-        .filter(|p| !too_stiff(&LinearModel::new(&p.typical.params, &p.typical.specimen)))
-        .map(|p| p.show())
-        .collect();
-    if culprits.is_empty() {
-        culprits = parameters(cfg)
-            .iter()
-            .filter(|p| {
-                let x = entry(&LinearModel::new(&p.doubled.params, &p.doubled.specimen));
-                x != entry(m) && !((x - entry(m)).abs() <= 1e-12 * entry(m).abs())
-            })
-            .map(|p| p.show())
-            .collect();
-    }
-    Err(format!(
-        "{} give the plant a rate of {norm:e} 1/s (the largest entry of its system matrix), too stiff to \
-         integrate at the {h} s internal step",
-        if culprits.is_empty() { "the parameters".to_owned() } else { culprits.join(" and ") }
-    ))
-}
-
-/// The largest |entry| of the system matrix and input vectors, and a
-/// function that reads the same entry of another model.
-fn largest_entry(m: &LinearModel) -> (f64, impl Fn(&LinearModel) -> f64) {
-    use crate::model::N;
-    let (mut best, mut at) = (0.0f64, (0usize, 0usize));
-    for i in 0..N {
-        for (j, x) in (0..N).map(|j| m.a[(i, j)]).chain([m.b_v[i], m.b_f[i]]).enumerate() {
-            if !(x.abs() <= best) {
-                (best, at) = (x.abs(), (i, j));
-            }
-        }
-    }
-    let read = move |m: &LinearModel| match at.1 {
-        j if j < N => m.a[(at.0, j)],
-        j if j == N => m.b_v[at.0],
-        _ => m.b_f[at.0],
-    };
-    (best, read)
-}
-
-/// A parameter the linear model depends on, with two variations of the
-/// configuration: it doubled, and it at its typical value.
-struct Parameter {
-    name: &'static str,
-    value: f64,
-    unit: &'static str,
-    typical_value: f64,
-    doubled: PlantConfig,
-    typical: PlantConfig,
-}
-
-impl Parameter {
-    fn show(&self) -> String {
-        format!("{} = {:e} {} (typical {:e})", self.name, self.value, self.unit, self.typical_value)
-    }
-}
-
-/// Each parameter the linear model depends on, named as the FMU variable.
-fn parameters(cfg: &PlantConfig) -> Vec<Parameter> {
-    type Field = fn(&mut PlantParams) -> &mut f64;
-    const TABLE: [(&str, &str, Field); 11] = [
-        ("K_sv", "m3/(s.V)", |p| &mut p.k_sv),
-        ("omega_sv", "rad/s", |p| &mut p.omega_sv),
-        ("zeta_sv", "", |p| &mut p.zeta_sv),
-        ("C_al", "m3/(Pa.s)", |p| &mut p.c_al),
-        ("A_a", "m2", |p| &mut p.a_a),
-        ("K_a", "m3/Pa", |p| &mut p.k_a),
-        ("M_t", "kg", |p| &mut p.m_t),
-        ("M_a", "kg", |p| &mut p.m_a),
-        ("C_af", "N.s/m", |p| &mut p.c_af),
-        ("C_j", "N.s/m", |p| &mut p.c_j),
-        ("K_j", "N/m", |p| &mut p.k_j),
-    ];
-    let mut out = Vec::new();
-    let mut vary = |name, unit, typical_value: f64, slot: &dyn Fn(&mut PlantConfig) -> Option<&mut f64>| {
-        let (mut doubled, mut typical) = (*cfg, *cfg);
-        let Some(x) = slot(&mut doubled) else { return };
-        let value = *x;
-        *x = 2.0 * value;
-        if let Some(y) = slot(&mut typical) {
-            *y = typical_value;
-        }
-        out.push(Parameter { name, value, unit, typical_value, doubled, typical });
-    };
-    for (name, unit, field) in TABLE {
-        let typical = *field(&mut crate::TABLE1.clone());
-        vary(name, unit, typical, &|c| Some(field(&mut c.params)));
-    }
-    let six = crate::SPECIMEN_6_6HZ;
-    for (name, unit, typical) in [("M_b", "kg", six.m_b), ("K_b", "N/m", six.k_b), ("C_b", "N.s/m", six.c_b)] {
-        vary(name, unit, typical, &|c| match &mut c.specimen {
-            Specimen::Linear { m_b, k_b, c_b }
-            | Specimen::BoucWen { m_b, k_b, c_b, .. }
-            | Specimen::EnergyDegrading { m_b, k_b, c_b, .. } => Some(match name {
-                "M_b" => m_b,
-                "K_b" => k_b,
-                _ => c_b,
-            }),
-            Specimen::Degrading { m_b, .. } if name == "M_b" => Some(m_b),
-            Specimen::Degrading { c_b, .. } if name == "C_b" => Some(c_b),
-            _ => None,
-        });
-    }
-    out
 }

@@ -1,12 +1,20 @@
-//! The plant with a specimen that has an internal state (Bouc–Wen or energy
-//! damage): the linear part of eqs (1)-(7), exact for the held valve command,
-//! carries the specimen at its initial K_b and C_b; the element's extra force
-//! F enters like D (input vector b_f). [`crate::hysteretic`] does the rest.
+//! One sub-step of the plant, every variant in one place.
+//!
+//! - A linear or external specimen, or none: one matrix-vector product with
+//!   the exact discretisation of the sub-step's length ([`crate::cache`]), or,
+//!   when the length differs from the last one, [`crate::varying`].
+//! - A degrading specimen: the stiffness change K_b(t) − K_b(0) acts as an
+//!   extra force, integrated by its cubic Hermite interpolant ([`hermite`]).
+//! - A specimen with an internal state (Bouc–Wen or energy damage): the
+//!   linear part of eqs (1)-(7), exact for the held valve command, carries the
+//!   specimen at its initial K_b and C_b; the element's extra force F enters
+//!   like D (input vector b_f). [`crate::element`] does the rest.
 
 use crate::cache::{Cache, Canonical, Projection};
 use crate::discretise::Discretisation;
-use crate::hysteretic::{self, ElementState, Kin, Law, Piece, System};
+use crate::element::{self, ElementState, Kin, Law, Piece, System};
 use crate::model::{mat_vec, LinearModel, Vec9, E_B, V_B};
+use crate::specimen::Specimen;
 use crate::taylor::Balanced;
 
 /// The plant's linear part over a sub-step, with its held command.
@@ -132,28 +140,70 @@ impl System<1> for PlantSystem<'_> {
     }
 }
 
-/// One sub-step: its length `h`, the valve command `v` held over it, and
-/// whether its length differs from the last one's (`varying`).
-pub(crate) struct SubStepOf {
+/// One sub-step: its start `ta` and length `h`, the valve command `v` and
+/// external force `f` held over it, and whether its length differs from the
+/// last one's (`varying`).
+pub(super) struct SubStepOf {
     pub h: f64,
     pub v: f64,
+    pub f: f64,
+    pub ta: f64,
     pub varying: bool,
 }
 
-/// Advances state `x` and the specimen's element `el` over the sub-step `s`.
+/// Advances state `x` (and the specimen's element `el`, if it has a `law`)
+/// over the sub-step `s`, by the variant the specimen needs: the element
+/// integrator, the degrading specimen's Hermite force, or one matrix-vector
+/// product (a varying length: the quantized exponential and its series).
+/// `Err` where an element's iteration failed.
+pub(super) fn substep(
+    model: &LinearModel,
+    cache: &mut Cache,
+    specimen: &Specimen,
+    law: Option<&Law>,
+    x: &mut Vec9,
+    el: &mut ElementState,
+    s: SubStepOf,
+) -> Result<(), element::Unconverged> {
+    let SubStepOf { h, v, f, ta, varying } = s;
+    match (law, specimen) {
+        (Some(law), _) => {
+            element_substep(model, cache, law, x, el, h, v, varying)?;
+        }
+        (None, Specimen::Degrading { .. }) => {
+            let (c, dh) = cache.canonical(model, h);
+            degrading_substep(model, &c.d, dh, specimen, x, ta, v);
+        }
+        (None, Specimen::External) if varying => *x = cache.varying_step(model, h, x, v, f),
+        (None, Specimen::External) => {
+            let d = cache.exact(model, h);
+            *x = mat_vec(&d.phi, x) + d.g_v * v + d.g_f * f;
+        }
+        (None, _) if varying => *x = cache.varying_step(model, h, x, v, 0.0),
+        (None, _) => {
+            let d = cache.exact(model, h);
+            *x = mat_vec(&d.phi, x) + d.g_v * v;
+        }
+    }
+    Ok(())
+}
+
+/// Advances state `x` and the specimen's element `el` over a sub-step `h`.
 /// Returns the number of branch changes (Bouc–Wen kinks), or where the
 /// element's iteration failed. A varying sub-step is integrated as a cut
 /// piece is, by the Taylor series of the balanced model, not by a new
 /// exponential.
-pub(crate) fn substep(
+#[allow(clippy::too_many_arguments)]
+fn element_substep(
     model: &LinearModel,
     cache: &mut Cache,
     law: &Law,
     x: &mut Vec9,
     el: &mut ElementState,
-    s: SubStepOf,
-) -> Result<usize, hysteretic::Unconverged> {
-    let SubStepOf { h, v, varying } = s;
+    h: f64,
+    v: f64,
+    varying: bool,
+) -> Result<usize, element::Unconverged> {
     let mut sys = if varying {
         PlantSystem { model, sub_step: None, balanced: cache.balanced(model), valve_command: v }
     } else {
@@ -162,7 +212,51 @@ pub(crate) fn substep(
         PlantSystem { model, sub_step, balanced, valve_command: v }
     };
     let mut els = [*el];
-    let events = hysteretic::advance(&mut sys, &[*law], x, &mut els, h);
+    let events = element::advance(&mut sys, &[*law], x, &mut els, h);
     *el = els[0];
     events
+}
+
+/// One sub-step of a degrading specimen, of length `d.h + dh` from `ta`:
+/// exact over d.h (the canonical step, at whose end K_b is evaluated), then
+/// extended by dh to first order.
+fn degrading_substep(m: &LinearModel, d: &Discretisation, dh: f64, s: &Specimen, x: &mut Vec9, ta: f64, v: f64) {
+    let mut x1 = mat_vec(&d.phi, x) + d.g_v * v;
+    let tb = ta + d.h;
+    let inside = s.drifting(ta + 0.5 * d.h);
+    let (k0, k0d) = (s.stiffness_change(ta), s.stiffness_rate(ta, inside));
+    let (k1, k1d) = (s.stiffness_change(tb), s.stiffness_rate(tb, inside));
+    let mut f_end = 0.0;
+    if k0 != 0.0 || k1 != 0.0 || k0d != 0.0 || k1d != 0.0 {
+        f_end = hermite(d, x, &mut x1, [k0, k0d, k1, k1d]);
+    }
+    if dh != 0.0 {
+        // dx/dh = ẋ at the end of the step.
+        let xdot = mat_vec(&m.a, &x1) + m.b_v * v + m.b_f * f_end;
+        x1.axpy(dh, &xdot, 1.0);
+    }
+    *x = x1;
+}
+
+/// Adds the effect of F(t) = ΔK(t)·e_b(t) (e_b = Y_t − Y_z) to `x1`, given
+/// x0 and `k` = \[ΔK(t0), ΔK'(t0), ΔK(t1), ΔK'(t1)\]. F is interpolated by the
+/// cubic Hermite polynomial through F and F' = ΔK' e_b + ΔK ė_b at both ends;
+/// the end values depend linearly on x1 through (e_b, ė_b), which gives a 2×2
+/// linear system. Returns F(t1).
+fn hermite(d: &Discretisation, x0: &Vec9, x1: &mut Vec9, k: [f64; 4]) -> f64 {
+    let [k0, k0d, k1, k1d] = k;
+    let f0 = k0 * x0[E_B];
+    let f0d = k0d * x0[E_B] + k0 * x0[V_B];
+    x1.axpy(f0, &d.h00, 1.0);
+    x1.axpy(f0d, &d.h10, 1.0);
+    // x1 = y + (h01 k1 + h11 k1d) p + h11 k1 q, with p = e_b(t1), q = ė_b(t1).
+    let (a11, a12) = (d.h01[E_B] * k1 + d.h11[E_B] * k1d, d.h11[E_B] * k1);
+    let (a21, a22) = (d.h01[V_B] * k1 + d.h11[V_B] * k1d, d.h11[V_B] * k1);
+    let (y1, y2) = (x1[E_B], x1[V_B]);
+    let det = (1.0 - a11) * (1.0 - a22) - a12 * a21;
+    let p = ((1.0 - a22) * y1 + a12 * y2) / det;
+    let q = ((1.0 - a11) * y2 + a21 * y1) / det;
+    x1.axpy(k1 * p, &d.h01, 1.0);
+    x1.axpy(k1d * p + k1 * q, &d.h11, 1.0);
+    k1 * p
 }

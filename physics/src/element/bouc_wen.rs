@@ -34,10 +34,9 @@
 //! (1 − α) K w, and ẇ = −δ̇ (β sgn(δ̇ z) + γ) |z|^n is O(|z|^n) for small
 //! motions, so the departure from the linear specimen is computed without
 //! cancellation. ẇ has kinks where δ̇ or z changes sign; the integrators stop
-//! there (see [`crate::hysteretic`]) and use, in between, the smooth branch
+//! there (see [`crate::element`]) and use, in between, the smooth branch
 //! with the signs of δ̇ and z frozen.
 
-use crate::hysteretic::{self, ElementState, Kin, Law};
 use crate::params::{finite, positive};
 use serde::{Deserialize, Serialize};
 
@@ -159,89 +158,17 @@ impl BoucWen {
     }
 
     /// On the branch where sgn(δ̇) = `sv` and sgn(z) = `sz` (±1): (ẇ, ẅ, z, ż)
-    /// for kinematics `k` and state `w`. ẅ needs δ̈ (`k.a`).
-    pub(crate) fn rates(&self, k: Kin, w: f64, sv: f64, sz: f64) -> (f64, f64, f64, f64) {
+    /// for the deformation \[δ, δ̇, δ̈\] = `[d, v, a]` and state `w`.
+    pub(crate) fn rates(&self, [d, v, a]: [f64; 3], w: f64, sv: f64, sz: f64) -> (f64, f64, f64, f64) {
         // The reciprocal does not depend on the state, so it is off the
         // critical path of the integrators' iterations; the divisions were on it.
         let inv_uy = 1.0 / self.yield_displacement;
-        let z = (k.d + w) * inv_uy;
+        let z = (d + w) * inv_uy;
         let c = self.beta * sv * sz + self.gamma;
         let (p, dp) = self.power(sz * z);
-        let wd = -c * k.v * p;
-        let zd = (k.v + wd) * inv_uy;
-        let wdd = -c * (k.a * p + k.v * dp * sz * zd);
+        let wd = -c * v * p;
+        let zd = (v + wd) * inv_uy;
+        let wdd = -c * (a * p + v * dp * sz * zd);
         (wd, wdd, z, zd)
-    }
-}
-
-/// One Bouc–Wen spring driven by a prescribed deformation δ(t): the element
-/// integrator of the plant and the building, alone. For tests and for users
-/// who want a loop without a table.
-///
-/// D = K δ + C δ̇ + (1 − α) K w with w advanced by the same scheme as in
-/// [`crate::Plant`] (fourth order, stopping at sign changes of δ̇ and z).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct BoucWenSpring {
-    law: BoucWen,
-    k: f64,
-    c: f64,
-    el: ElementState,
-    time: f64,
-    steps: u64,
-}
-
-impl BoucWenSpring {
-    /// A spring of initial stiffness `k` \[N/m\] and damping `c` \[N·s/m\] at
-    /// z = 0 (virgin) at time `t0` \[s\].
-    pub fn new(law: BoucWen, k: f64, c: f64, t0: f64) -> Result<BoucWenSpring, String> {
-        law.validate()?;
-        positive("K_b", k, "N/m")?;
-        crate::params::non_negative("C_b", c, "N.s/m")?;
-        Ok(BoucWenSpring { law, k, c, el: ElementState::default(), time: t0, steps: 0 })
-    }
-
-    /// Current time \[s\].
-    pub fn time(&self) -> f64 {
-        self.time
-    }
-
-    /// The integrated state w = u_y z − δ \[m\].
-    pub fn w(&self) -> f64 {
-        self.el.e
-    }
-
-    /// Pieces integrated so far (sub-steps plus the extra pieces that sign
-    /// changes of δ̇ or z cost).
-    pub fn pieces(&self) -> u64 {
-        self.steps
-    }
-
-    /// Advances by `h` \[s\]; `motion(t)` returns \[δ, δ̇, δ̈\] at absolute time t.
-    /// `Err` where the law is too stiff for the iteration even on pieces
-    /// 2⁻²⁰ of the step (the state is then the last one reached).
-    pub fn advance(&mut self, h: f64, motion: &dyn Fn(f64) -> [f64; 3]) -> Result<(), String> {
-        let laws = [Law::BoucWen { kappa: (1.0 - self.law.alpha) * self.k, law: self.law }];
-        let mut sys = hysteretic::Prescribed { motion, pieces: 0 };
-        let mut t = self.time;
-        let mut el = [self.el];
-        let done = hysteretic::advance(&mut sys, &laws, &mut t, &mut el, h);
-        self.el = el[0];
-        self.steps += sys.pieces;
-        if let Err(u) = done {
-            self.time = t;
-            return Err(self.law.divergence(self.time, u.piece, "the spring"));
-        }
-        self.time += h;
-        Ok(())
-    }
-
-    /// z at deformation `d`.
-    pub fn z(&self, d: f64) -> f64 {
-        self.law.z(d, self.el.e)
-    }
-
-    /// D = K δ + C δ̇ + (1 − α) K w \[N\] at deformation `d` and rate `v`.
-    pub fn force(&self, d: f64, v: f64) -> f64 {
-        self.k * d + self.c * v + (1.0 - self.law.alpha) * self.k * self.el.e
     }
 }

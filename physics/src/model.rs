@@ -107,6 +107,44 @@ pub(crate) fn mat_vec(m: &Mat, x: &Vec9) -> Vec9 {
     Vec9::from(y)
 }
 
+/// The columns each row of A can hold, by [`LinearModel::new`]'s equations:
+/// 21 of the 81 entries. [`flow`] multiplies through these only.
+const PATTERN: [&[usize]; N] = [
+    &[DQ_V],
+    &[Q_V, DQ_V],
+    &[Q_V, P_M, V_T, V_J],
+    &[V_T],
+    &[E_J, V_J, E_B, V_B],
+    &[V_J],
+    &[P_M, V_T, E_J, V_J, E_B, V_B],
+    &[V_B],
+    &[E_J, V_J, E_B, V_B],
+];
+
+/// True when every nonzero of `a` lies in [`PATTERN`], so [`flow`] is A x.
+pub(crate) fn fits_pattern(a: &Mat) -> bool {
+    (0..N).all(|i| (0..N).all(|j| a[(i, j)] == 0.0 || PATTERN[i].contains(&j)))
+}
+
+/// A x through the nonzeros of [`PATTERN`] (a quarter of [`mat_vec`]'s work),
+/// for a matrix that [`fits_pattern`]; written out so that it compiles to
+/// straight-line code.
+#[inline]
+pub(crate) fn flow(a: &Mat, x: &Vec9) -> Vec9 {
+    let e = |i: usize, j: usize| a[(i, j)] * x[j];
+    Vec9::from([
+        e(Q_V, DQ_V),
+        e(DQ_V, Q_V) + e(DQ_V, DQ_V),
+        e(P_M, Q_V) + e(P_M, P_M) + e(P_M, V_T) + e(P_M, V_J),
+        e(Y_T, V_T),
+        e(V_T, E_J) + e(V_T, V_J) + e(V_T, E_B) + e(V_T, V_B),
+        e(E_J, V_J),
+        e(V_J, P_M) + e(V_J, V_T) + e(V_J, E_J) + e(V_J, V_J) + e(V_J, E_B) + e(V_J, V_B),
+        e(E_B, V_B),
+        e(V_B, E_J) + e(V_B, V_J) + e(V_B, E_B) + e(V_B, V_B),
+    ])
+}
+
 /// One oscillatory mode (complex pole pair) or real pole of the plant.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Mode {

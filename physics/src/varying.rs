@@ -2,23 +2,24 @@
 //!
 //! The exact entries of [`crate::cache`] serve a step size that recurs; a
 //! step size seen once would cost a fresh matrix exponential (about 10 µs).
-//! Here a step h is split as h = h_q + dh, where h_q keeps the top
-//! [`QUANT_BITS`] bits of h's mantissa (so a few hundred h_q cover any
-//! range of steps, each exponentiated once) and 0 ≤ dh < 2⁻⁶ h. The state
-//! goes over h_q exactly, then over dh by the Taylor series of the held-input
-//! flow, ẋ = A x + b_v V + b_f F:
+//! Here a step h is split as h = h_q + dh, where h_q is h rounded to the
+//! nearest value with [`QUANT_BITS`] mantissa bits (so a few hundred h_q
+//! cover any range of steps, each exponentiated once) and |dh| ≤ 2⁻⁷ h. The
+//! state goes over h_q exactly, then over dh (forward or back) by the Taylor
+//! series of the held-input flow, ẋ = A x + b_v V + b_f F:
 //!
 //! ```text
 //! x(h) = x1 + Σ_{k≥1} dh^k/k! A^(k−1) w,   w = A x1 + b_v V + b_f F,   x1 = x(h_q)
 //! ```
 //!
 //! summed by Horner until the next term is below 2⁻⁵⁶ of the first, with A
-//! applied through its nonzeros only. The series converges like ν^k/k!
-//! with ν = ‖B‖₁ dh ≤ 0.012 at 0.2 ms (B the balanced A, whose 1-norm
-//! bounds A's spectral radius), so six terms reach rounding.
+//! applied through its 21 possible nonzeros only ([`crate::model::flow`]).
+//! The series converges like ν^k/k! with ν = ‖B‖₁ |dh| ≤ 0.006 at 0.2 ms (B
+//! the balanced A, whose 1-norm bounds A's spectral radius), so at most
+//! seven terms reach rounding, five on average.
 
 use crate::discretise::Discretisation;
-use crate::model::{mat_vec, LinearModel, Mat, Vec9, N};
+use crate::model::{fits_pattern, flow, mat_vec, LinearModel, Mat, Vec9};
 
 /// Mantissa bits kept in h_q.
 const QUANT_BITS: u32 = 6;
@@ -29,9 +30,11 @@ const CUT: f64 = 1.0 / (1u64 << 56) as f64;
 /// Binades of h kept (each up to 64 entries of 800 bytes); emptied when full.
 const MAX_BINADES: usize = 16;
 
-/// h with all but its top [`QUANT_BITS`] mantissa bits cleared (≤ h).
+/// h rounded to the nearest value with [`QUANT_BITS`] mantissa bits (ties
+/// up; a carry moves it to the next binade's first slot).
 pub(crate) fn quantized(h: f64) -> f64 {
-    f64::from_bits(h.to_bits() & !((1u64 << (52 - QUANT_BITS)) - 1))
+    let low = 52 - QUANT_BITS;
+    f64::from_bits(((h.to_bits() + (1u64 << (low - 1))) >> low) << low)
 }
 
 /// The exact weights at one h_q.
@@ -48,7 +51,8 @@ struct Entry {
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Varying {
     binades: Vec<(u64, Vec<Option<Entry>>)>,
-    nonzeros: Vec<(usize, usize, f64)>,
+    /// A's nonzeros fit [`crate::model::flow`]'s pattern (checked once).
+    sparse: Option<bool>,
 }
 
 impl Varying {
@@ -58,8 +62,9 @@ impl Varying {
     pub fn step(&mut self, m: &LinearModel, norm1: f64, h: f64, x: &Vec9, v: f64, f: f64) -> Option<Vec9> {
         let hq = quantized(h);
         let dh = h - hq;
-        let terms = terms(norm1 * dh)?;
-        let (binade, slot) = (hq.to_bits() >> 52, ((hq.to_bits() >> (52 - QUANT_BITS)) & 63) as usize);
+        let terms = terms(norm1 * dh.abs())?;
+        let (binade, slot) =
+            (hq.to_bits() >> 52, ((hq.to_bits() >> (52 - QUANT_BITS)) & ((1 << QUANT_BITS) - 1)) as usize);
         let b = match self.binades.iter().position(|(k, _)| *k == binade) {
             Some(b) => b,
             None => {
@@ -78,14 +83,8 @@ impl Varying {
         if dh == 0.0 {
             return Some(x1);
         }
-        if self.nonzeros.is_empty() {
-            self.nonzeros = (0..N)
-                .flat_map(|i| (0..N).map(move |j| (i, j)))
-                .filter(|&(i, j)| m.a[(i, j)] != 0.0)
-                .map(|(i, j)| (i, j, m.a[(i, j)]))
-                .collect();
-        }
-        let a = |y: &Vec9| mat_vec(&m.a, y);
+        let sparse = *self.sparse.get_or_insert_with(|| fits_pattern(&m.a));
+        let a = |y: &Vec9| if sparse { flow(&m.a, y) } else { mat_vec(&m.a, y) };
         let w = a(&x1) + m.b_v * v + m.b_f * f;
         let mut y = w;
         for k in (2..=terms).rev() {
@@ -114,7 +113,7 @@ fn terms(nu: f64) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::LinearModel;
+    use crate::model::{LinearModel, N};
 
     /// A step of h by the split equals the exponential of h itself to
     /// rounding: the series is cut at 2⁻⁵⁶ of its first term, and the
@@ -138,14 +137,47 @@ mod tests {
         }
         assert!(worst < 1e-13, "worst relative difference {worst:e}");
         let entries: usize = v.binades.iter().map(|(_, e)| e.iter().flatten().count()).sum();
-        assert!(entries <= 128, "{entries} entries for steps in two binades");
+        assert!(entries <= 2 << QUANT_BITS, "{entries} entries for steps in two binades");
     }
 
+    /// Every specimen's A fits the pattern of the sparse product, which then
+    /// equals the dense one to rounding (they sum in different orders).
     #[test]
-    fn quantized_steps_keep_six_bits() {
-        let h = 2e-4;
-        let q = quantized(h);
-        assert!(q <= h && h - q < h / 64.0, "{q:e}");
-        assert_eq!(quantized(q), q);
+    fn the_sparse_flow_is_the_dense_product() {
+        let six = crate::SPECIMEN_6_6HZ;
+        let specimens = [
+            crate::Specimen::None,
+            crate::Specimen::External,
+            six.specimen(),
+            crate::DEGRADING_SCENARIO,
+            crate::Specimen::BoucWen { m_b: six.m_b, k_b: six.k_b, c_b: six.c_b, law: crate::BOUC_WEN_DEFAULT },
+            crate::Specimen::EnergyDegrading {
+                m_b: six.m_b,
+                k_b: six.k_b,
+                c_b: six.c_b,
+                damage: crate::ENERGY_DAMAGE_DEFAULT,
+            },
+        ];
+        let x: Vec9 = Vec9::from_fn(|i, _| (-1.0f64).powi(i as i32) * 1e-3 * (i as f64 + 1.0));
+        for s in specimens {
+            let m = LinearModel::new(&crate::PlantParams::default(), &s);
+            assert!(fits_pattern(&m.a), "{s:?}");
+            let (sparse, dense) = (flow(&m.a, &x), mat_vec(&m.a, &x));
+            for i in 0..N {
+                let scale: f64 = (0..N).map(|j| (m.a[(i, j)] * x[j]).abs()).sum();
+                assert!((sparse[i] - dense[i]).abs() <= 4.0 * f64::EPSILON * scale, "{s:?} row {i}");
+            }
+        }
+    }
+
+    /// The nearest quantum is within half a quantum, 2^-(QUANT_BITS+1) of h.
+    #[test]
+    fn quantized_steps_are_the_nearest() {
+        for h in [1e-4, 1.2e-4, 1.99e-4, 2e-4, 2.4414e-4] {
+            let q = quantized(h);
+            let half = h / f64::from(1u32 << (QUANT_BITS + 1));
+            assert!((h - q).abs() <= half, "{h:e} -> {q:e}");
+            assert_eq!(quantized(q), q);
+        }
     }
 }

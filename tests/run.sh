@@ -12,8 +12,10 @@ cargo clippy --workspace --all-targets --release -- -D warnings
 echo "== Python environment"
 tests/setup-python.sh
 
-echo "== Packaging the FMUs"
-cargo run --release -p packaging
+echo "== Packaging the FMUs (portable: glibc 2.17, with cargo-zigbuild from .venv)"
+cargo run --release -p packaging -- --portable
+# packaging/tests/platforms.rs then holds every binary to the glibc 2.17 floor.
+export SHAKETABLE_PORTABLE=1
 
 echo "== Rust tests"
 cargo test --workspace --release

@@ -16,15 +16,19 @@ pub struct Entry {
     pub executable: bool,
 }
 
-/// The entries of an FMI 2.0 FMU for 64-bit Linux (FMI 2.0 §2.4): the XML at the
-/// root, the library as `binaries/linux64/<modelIdentifier>.so`, and the
-/// documentation's `index.html`.
-pub fn fmu_entries(model_identifier: &str, xml: &str, library: Vec<u8>, html: &str) -> Vec<Entry> {
-    vec![
-        Entry { name: "modelDescription.xml".into(), data: xml.as_bytes().to_vec(), executable: false },
-        Entry { name: format!("binaries/linux64/{model_identifier}.so"), data: library, executable: true },
-        Entry { name: "documentation/index.html".into(), data: html.as_bytes().to_vec(), executable: false },
-    ]
+/// The entries of an FMI 2.0 FMU (FMI 2.0 §2.4): the XML at the root, each
+/// library as `binaries/<platform>/<modelIdentifier>.<extension>` (in the
+/// order given), and the documentation's `index.html`.
+pub fn fmu_entries(model_identifier: &str, xml: &str, binaries: &[(&str, &str, Vec<u8>)], html: &str) -> Vec<Entry> {
+    let mut entries =
+        vec![Entry { name: "modelDescription.xml".into(), data: xml.as_bytes().to_vec(), executable: false }];
+    entries.extend(binaries.iter().map(|(dir, ext, data)| Entry {
+        name: format!("binaries/{dir}/{model_identifier}.{ext}"),
+        data: data.clone(),
+        executable: true,
+    }));
+    entries.push(Entry { name: "documentation/index.html".into(), data: html.as_bytes().to_vec(), executable: false });
+    entries
 }
 
 /// The zip of `entries`, in the given order, deflated, each dated 1980-01-01 00:00

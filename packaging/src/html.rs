@@ -16,8 +16,9 @@ dl{display:grid;grid-template-columns:max-content auto;gap:.2em 1em}dt{font-weig
 
 /// The whole page. `fragment` is the model's own documentation (equations,
 /// explanations, as `<h2>` sections), inserted as it is after the metadata;
-/// `None` puts a note there instead.
-pub fn index_html(md: &ParsedDescription, fragment: Option<&str>) -> String {
+/// `None` puts a note there instead. `platforms` says which binaries the
+/// archive holds, one line each.
+pub fn index_html(md: &ParsedDescription, fragment: Option<&str>, platforms: &[String]) -> String {
     let mut h = String::new();
     let title = esc(&md.model_name);
     let id = md.model_identifier().unwrap_or("?");
@@ -40,6 +41,9 @@ pub fn index_html(md: &ParsedDescription, fragment: Option<&str>) -> String {
         if let Some(v) = v {
             item(k, v);
         }
+    }
+    if !platforms.is_empty() {
+        item("platforms", &platforms.join("; "));
     }
     if let Some(e) = &md.default_experiment {
         let r = |x: Option<f64>| x.map_or("-".into(), format_real);

@@ -5,7 +5,10 @@
 //! [`library::FmuLibrary`] loads each and checks it (symbols, the XML it exports,
 //! a probe of every value reference); [`html::index_html`] writes its
 //! documentation page; [`archive::zip_bytes`] zips it all, reproducibly.
-//! [`package`] does this for one FMU.
+//! [`package`] does this for one FMU. With `--portable` the libraries come
+//! from cargo-zigbuild for glibc 2.17 and [`symbols`] refuses any that needs
+//! more; `--add-binary` adds libraries built on other platforms
+//! ([`platforms`]).
 
 pub mod archive;
 pub mod cargo;
@@ -13,9 +16,22 @@ pub mod fmus;
 pub mod html;
 pub mod import;
 pub mod library;
+pub mod platforms;
+pub mod symbols;
 
 use fmus::FmuCrate;
+use platforms::AddedBinaries;
 use std::path::PathBuf;
+
+/// How to package: the build the Linux libraries come from, and the
+/// libraries of other platforms to add.
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub build: cargo::Build,
+    pub added: Vec<AddedBinaries>,
+    /// Where the archives go (`target/fmu` by default).
+    pub out_dir: PathBuf,
+}
 
 /// What [`package`] produced, for the summary.
 #[derive(Debug, Clone)]
@@ -30,6 +46,8 @@ pub struct Packaged {
     pub variables: usize,
     /// Values read back through fmi2Get* by the probe.
     pub values_read: usize,
+    /// The platforms of its binaries, as its documentation names them.
+    pub platforms: Vec<String>,
 }
 
 /// Checks an XML that came out of a library: it parses, it passes the FMI
@@ -55,10 +73,10 @@ pub fn check_xml(xml: &str, model_identifier: &str) -> Result<model_description:
     }
 }
 
-/// Checks and packages one built FMU into `<target>/fmu/<modelIdentifier>.fmu`.
-pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate) -> Result<Packaged, Vec<String>> {
+/// Checks and packages one built FMU into `<out_dir>/<modelIdentifier>.fmu`.
+pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate, options: &Options) -> Result<Packaged, Vec<String>> {
     let one = |e: String| vec![e];
-    let lib_path = cargo::library_path(ws, fmu);
+    let lib_path = cargo::library_path(ws, fmu, &options.build);
     let lib = library::FmuLibrary::load(&lib_path).map_err(one)?;
     let missing = lib.missing_functions();
     if !missing.is_empty() {
@@ -75,12 +93,25 @@ pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate) -> Result<Packaged, Vec<St
     if fragment.is_none() {
         eprintln!("packaging: {}: no {}, the page has no model section", fmu.model_identifier, fragment_path.display());
     }
-    let html = html::index_html(&md, fragment.as_deref());
     let so = std::fs::read(&lib_path).map_err(|e| one(format!("{}: {e}", lib_path.display())))?;
-    let zip = archive::zip_bytes(&archive::fmu_entries(fmu.model_identifier, &xml, so, &html)).map_err(one)?;
+    if let cargo::Build::Portable { .. } = options.build {
+        symbols::check_glibc_floor(&so, symbols::GLIBC_FLOOR)
+            .map_err(|e| one(format!("{}: {e}", lib_path.display())))?;
+    }
+    let mut binaries = vec![platforms::linux_binary(so).map_err(|e| one(format!("{}: {e}", lib_path.display())))?];
+    let mut added = options.added.clone();
+    added.sort_by_key(|a| a.platform);
+    for a in &added {
+        binaries.push(platforms::added_binary(fmu, a).map_err(one)?);
+    }
+    let lines: Vec<String> = binaries.iter().map(|b| b.description.clone()).collect();
+    let html = html::index_html(&md, fragment.as_deref(), &lines);
+    let platforms = lines;
+    let files: Vec<(&str, &str, Vec<u8>)> = binaries.into_iter().map(|b| (b.dir, b.extension, b.bytes)).collect();
+    let zip = archive::zip_bytes(&archive::fmu_entries(fmu.model_identifier, &xml, &files, &html)).map_err(one)?;
 
-    let dir = ws.target_dir.join("fmu");
-    std::fs::create_dir_all(&dir).map_err(|e| one(format!("{}: {e}", dir.display())))?;
+    let dir = &options.out_dir;
+    std::fs::create_dir_all(dir).map_err(|e| one(format!("{}: {e}", dir.display())))?;
     let path = dir.join(format!("{}.fmu", fmu.model_identifier));
     std::fs::write(&path, &zip).map_err(|e| one(format!("{}: {e}", path.display())))?;
     Ok(Packaged {
@@ -89,5 +120,6 @@ pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate) -> Result<Packaged, Vec<St
         guid: md.guid.clone(),
         variables: md.model_variables.variables.len(),
         values_read,
+        platforms,
     })
 }

@@ -1,9 +1,43 @@
-//! `cargo run --release -p packaging`: builds, checks and zips every FMU of the
-//! workspace into `target/fmu/`. Exits non-zero, naming the problem, if any
-//! step fails for any FMU.
+//! `cargo run --release -p packaging [-- OPTIONS]`: builds, checks and zips
+//! every FMU of the workspace into `target/fmu/`. Exits non-zero, naming the
+//! problem, if any step fails for any FMU.
 
-use packaging::{cargo, fmus::FMUS, package};
+use packaging::cargo::{self, Build};
+use packaging::platforms::AddedBinaries;
+use packaging::{fmus::FMUS, package, Options};
 use std::process::ExitCode;
+
+const USAGE: &str = "usage: cargo run --release -p packaging -- [--portable] [--add-binary PLATFORM=DIR]...
+
+  --portable                 build the Linux libraries with cargo-zigbuild for glibc 2.17, so they load on
+                             any x86-64 Linux since 2014 (RHEL 7, Ubuntu 14.04); refuse any that needs more.
+                             cargo-zigbuild is looked for on PATH, then in .venv/bin (tests/setup-python.sh)
+  --add-binary PLATFORM=DIR  add the libraries built on another platform (win64, win32, darwin64, linux32):
+                             DIR is that build's target/release, holding fmu_plant.dll, fmu_controller.dll and
+                             fmu_specimen.dll (libfmu_*.dylib on macOS). Each is checked for the FMI 2.0 exports";
+
+/// The options, or `None` for `--help`.
+fn options(args: &[String], ws: &cargo::Workspace) -> Result<Option<Options>, String> {
+    let mut build = Build::Host;
+    let mut added: Vec<AddedBinaries> = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--portable" => build = Build::Portable { zigbuild: cargo::find_zigbuild(ws)? },
+            "--add-binary" => {
+                let spec = it.next().ok_or("--add-binary needs PLATFORM=DIR")?;
+                let b = AddedBinaries::parse(spec)?;
+                if added.iter().any(|x| x.platform == b.platform) {
+                    return Err(format!("--add-binary {spec:?}: {} is given twice", b.platform.dir()));
+                }
+                added.push(b);
+            }
+            "-h" | "--help" => return Ok(None),
+            other => return Err(format!("unknown argument {other:?}\n{USAGE}")),
+        }
+    }
+    Ok(Some(Options { build, added, out_dir: ws.target_dir.join("fmu") }))
+}
 
 fn main() -> ExitCode {
     let ws = match cargo::workspace() {
@@ -13,21 +47,34 @@ fn main() -> ExitCode {
             return ExitCode::FAILURE;
         }
     };
-    if let Err(e) = cargo::build_release(&ws, FMUS) {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let options = match options(&args, &ws) {
+        Ok(Some(o)) => o,
+        Ok(None) => {
+            println!("{USAGE}");
+            return ExitCode::SUCCESS;
+        }
+        Err(e) => {
+            eprintln!("packaging: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    if let Err(e) = cargo::build_release(&ws, FMUS, &options.build) {
         eprintln!("packaging: {e}");
         return ExitCode::FAILURE;
     }
     let mut failed = false;
     for fmu in FMUS {
-        match package(&ws, fmu) {
+        match package(&ws, fmu, &options) {
             Ok(p) => println!(
-                "{}: {} ({} bytes), GUID {}, {} variables, {} values read back",
+                "{}: {} ({} bytes), GUID {}, {} variables, {} values read back, {}",
                 fmu.model_identifier,
                 p.path.display(),
                 p.size,
                 p.guid,
                 p.variables,
-                p.values_read
+                p.values_read,
+                p.platforms.join("; ")
             ),
             Err(problems) => {
                 failed = true;

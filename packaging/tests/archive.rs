@@ -6,7 +6,7 @@ use zip::{CompressionMethod, DateTime, ZipArchive};
 
 fn sample() -> Vec<Entry> {
     let lib: Vec<u8> = (0..50_000u32).map(|i| (i * 7 % 251) as u8).collect();
-    fmu_entries("Sample", "<fmiModelDescription/>", lib, "<html></html>")
+    fmu_entries("Sample", "<fmiModelDescription/>", &[("linux64", "so", lib)], "<html></html>")
 }
 
 #[test]

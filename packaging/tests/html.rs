@@ -85,7 +85,7 @@ static INFO: ModelInfo = ModelInfo {
 fn page(fragment: Option<&str>) -> String {
     let g = guid::guid(&INFO);
     let md = xml::parse(&xml::to_xml(&INFO, &g).unwrap()).unwrap();
-    index_html(&md, fragment)
+    index_html(&md, fragment, &["linux64 (x86-64 Linux with glibc 2.17 or newer)".into()])
 }
 
 #[test]
@@ -93,6 +93,7 @@ fn standalone_page_with_title_and_metadata() {
     let h = page(None);
     assert!(h.starts_with("<!DOCTYPE html>"));
     assert!(h.contains("<title>DOB controller</title>"));
+    assert!(h.contains("<dt>platforms</dt><dd>linux64 (x86-64 Linux with glibc 2.17 or newer)</dd>"));
     assert!(h.contains("<p>Controller &amp; DOB of Iwasaki et al.</p>"));
     assert!(h.contains(&guid::guid(&INFO)));
     assert!(h.contains("<style>"));

@@ -59,6 +59,14 @@ def runner(args, tmp):
     run([str(RUNNER), "--no-build", *args])
 
 
+def packaging(args):
+    """Packaging as the README writes it. Under tests/run.sh (SHAKETABLE_PORTABLE=1) the archives the other
+    tests load are the portable ones, so a plain run is made portable too rather than replace them."""
+    if os.environ.get("SHAKETABLE_PORTABLE") == "1" and "--portable" not in args:
+        args = ["--portable", *args]
+    run([str(ROOT / "target" / "release" / "packaging"), *args])
+
+
 def not_run(why, *paths):
     """A command left to its own run: what it needs must exist."""
     for p in paths:
@@ -72,7 +80,14 @@ def not_run(why, *paths):
 RULES = [
     (r"cargo run --release -- (.*)", lambda m, t: runner(shlex.split(m[1]), t)),
     (r"shaketable (.*)", lambda m, t: runner(shlex.split(m[1]), t)),
-    (r"cargo run --release -p packaging", lambda m, t: run([str(ROOT / "target" / "release" / "packaging")])),
+    (r"cargo run --release -p packaging", lambda m, t: packaging([])),
+    (r"cargo run --release -p packaging -- --portable", lambda m, t: packaging(["--portable"])),
+    (r"cargo run --release -p packaging -- .*--add-binary .*",
+     lambda m, t: not_run("it needs libraries built on Windows or macOS; packaging/tests/platforms.rs packages "
+                          "renamed copies of the Linux ones this way", "packaging/tests/platforms.rs")),
+    (r"cargo build --release -p fmu-plant -p fmu-controller -p fmu-specimen", lambda m, t: run(m[0].split())),
+    (r"tests/setup-python\.sh", lambda m, t: not_run("it made the environment these tests run in",
+                                                      "tests/setup-python.sh")),
     (r"cargo install --path runner", lambda m, t: not_run("it compiles the runner again, minutes",
                                                            "runner/Cargo.toml")),
     (r"tests/run\.sh", lambda m, t: not_run("it is this test suite", "tests/run.sh")),

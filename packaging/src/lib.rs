@@ -14,6 +14,7 @@ pub mod archive;
 pub mod cargo;
 pub mod fmus;
 pub mod html;
+pub mod icon;
 pub mod import;
 pub mod library;
 pub mod platforms;
@@ -108,7 +109,12 @@ pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate, options: &Options) -> Resu
     let html = html::index_html(&md, fragment.as_deref(), &lines);
     let platforms = lines;
     let files: Vec<(&str, &str, Vec<u8>)> = binaries.into_iter().map(|b| (b.dir, b.extension, b.bytes)).collect();
-    let zip = archive::zip_bytes(&archive::fmu_entries(fmu.model_identifier, &xml, &files, &html)).map_err(one)?;
+    let mut entries = archive::fmu_entries(fmu.model_identifier, &xml, &files, &html);
+    if let Some(part) = icon::Part::of(fmu.model_identifier) {
+        let data = icon::model_png(part).map_err(one)?;
+        entries.insert(1, archive::Entry { name: "model.png".into(), data, executable: false });
+    }
+    let zip = archive::zip_bytes(&entries).map_err(one)?;
 
     let dir = &options.out_dir;
     std::fs::create_dir_all(dir).map_err(|e| one(format!("{}: {e}", dir.display())))?;

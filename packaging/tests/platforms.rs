@@ -71,6 +71,7 @@ fn added_binaries_go_into_the_archive() {
         names,
         [
             "modelDescription.xml".to_string(),
+            "model.png".into(),
             format!("binaries/linux64/{id}.so"),
             format!("binaries/win64/{id}.dll"),
             "documentation/index.html".into()
@@ -82,6 +83,8 @@ fn added_binaries_go_into_the_archive() {
     );
     let html = String::from_utf8(read(&zip, "documentation/index.html").unwrap()).unwrap();
     assert!(html.contains("win64 (added, built elsewhere)"), "{html}");
+    let part = packaging::icon::Part::of(id).unwrap();
+    assert_eq!(read(&zip, "model.png").unwrap(), packaging::icon::model_png(part).unwrap());
 
     // This test binary exports no fmi2 function.
     std::fs::copy(std::env::current_exe().unwrap(), win.join(Platform::Win64.cargo_file(fmu.lib_name))).unwrap();

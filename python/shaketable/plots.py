@@ -1,13 +1,17 @@
 """Heat maps of a sweep: max |PSD deviation vs bare| over specimen frequency
-and mass ratio, without and with the DOB, and their difference (DOB - no DOB).
+and mass ratio, under each compensator, and the DOB's difference (dob - none).
+Every run is measured against the bare table under its own compensator.
 
 One set per (preset, damping ratio, signal). Files, in the sweep's directory:
-  heatmap-<group>-nodob.{png,svg}   no DOB
-  heatmap-<group>-dob.{png,svg}     with the DOB
-  heatmap-<group>-diff.{png,svg}    DOB - no DOB (blue: the DOB helps, red: it hurts)
-  heatmap-<group>-panels.{png,svg}  the three side by side
-with <group> = <preset>-z<zeta>-T<duration>-seed<seed>. A full grid is drawn
-as cells, a random sample as coloured points.
+  heatmap-<group>-nodob.{png,svg}          compensator none (dob_enabled false)
+  heatmap-<group>-dob.{png,svg}            the paper's DOB
+  heatmap-<group>-dob_corrected.{png,svg}, heatmap-<group>-load_cell.{png,svg}
+  heatmap-<group>-diff.{png,svg}           dob - none (blue: the DOB helps, red: it hurts)
+  heatmap-<group>-panels.{png,svg}         none, dob and diff side by side
+  heatmap-<group>-compensators.{png,svg}   every compensator side by side, one colour scale
+with <group> = <preset>-z<zeta>-T<duration>-seed<seed>; each file only when its
+runs are in the table. A full grid is drawn as cells, a random sample as
+coloured points.
 
 Sized for print: at the saved size (one panel 6.4 × 4.2 in) cell labels are
 7.5 pt and axis text 9–10 pt. The paper's specimens are marked by outlining
@@ -18,7 +22,16 @@ import pathlib
 
 import numpy as np
 
+from .runs import COMPENSATORS
+
 METRIC = "vs_bare_max_abs_dev_db"
+# File name and panel title of each compensator.
+FILE_NAME = {"none": "nodob", "dob": "dob", "dob_corrected": "dob_corrected", "load_cell": "load_cell"}
+TITLE = {"none": "none (dob_enabled = false)", "dob": "dob (the paper's DOB)",
+         "dob_corrected": "dob_corrected (exact observer)", "load_cell": "load_cell (measured base force)"}
+# The shared scale of the compensators figure [dB]: 0.5 dB is the target of the
+# new compensators, 3 dB the usual tolerance of a random-vibration test.
+LEVELS = (0.0, 0.1, 0.25, 0.5, 1.0, 2.0, 3.0, 6.0, 10.0, 15.0, 20.0, 30.0, 40.0, 60.0)
 # Table 1's specimens (M_b = 590 kg on M_t = 2700 kg), marked on the maps.
 PAPER_SPECIMENS = [(3.860, 590.0 / 2700.0, "3.9 Hz"), (6.552, 590.0 / 2700.0, "6.6 Hz"),
                    (13.203, 590.0 / 2700.0, "13.2 Hz")]
@@ -53,7 +66,12 @@ def _outline_paper_cells(ax, fe, me):
                                    ec="magenta", lw=1.8, zorder=3))
 
 
-def _panel(ax, df, value, title, cmap, norm, mr_log, annotate):
+def _label(z, fine):
+    text = f"{z:.2f}" if fine and z < 0.995 else f"{z:.1f}"
+    return text.replace("-0.00", "0.00").replace("-0.0", "0.0")
+
+
+def _panel(ax, df, value, title, cmap, norm, mr_log, annotate, fine=False):
     if _is_grid(df):
         piv = df.pivot(index="mass_ratio", columns="f_hz", values=value).sort_index().sort_index(axis=1)
         fe, me = _edges(piv.columns, True), _edges(piv.index, mr_log)
@@ -63,10 +81,10 @@ def _panel(ax, df, value, title, cmap, norm, mr_log, annotate):
                 for j, f in enumerate(piv.columns):
                     z = piv.values[i, j]
                     if np.isfinite(z):
-                        rgba = m.cmap(m.norm(z))
+                        rgba = m.to_rgba(z)
                         lum = 0.299 * rgba[0] + 0.587 * rgba[1] + 0.114 * rgba[2]
                         ax.text(np.sqrt(fe[j] * fe[j + 1]), np.sqrt(me[i] * me[i + 1]) if mr_log else (me[i] + me[i + 1]) / 2,
-                                f"{z:.1f}".replace("-0.0", "0.0"), ha="center", va="center", fontsize=CELL_PT,
+                                _label(z, fine), ha="center", va="center", fontsize=CELL_PT,
                                 color="black" if lum > 0.5 else "white")
         ax.set_xlim(fe[0], fe[-1])
         ax.set_ylim(me[0], me[-1])
@@ -109,8 +127,10 @@ def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotat
     s = s[np.isfinite(s[metric].astype(float))]
     for (preset, zeta, dur, seed), g in s.groupby(["preset", "zeta", "duration_s", "seed"]):
         name = f"heatmap-{preset}-z{zeta:g}-T{dur:g}-seed{seed}"
-        off = g[~g["dob"].astype(bool)][["f_hz", "mass_ratio", metric]]
-        on = g[g["dob"].astype(bool)][["f_hz", "mass_ratio", metric]]
+        by = {c: g[g["compensator"] == c][["f_hz", "mass_ratio", metric]] for c in COMPENSATORS}
+        by = {c: df for c, df in by.items() if len(df)}
+        empty = g.iloc[:0][["f_hz", "mass_ratio", metric]]
+        off, on = by.get("none", empty), by.get("dob", empty)
         both = off.merge(on, on=["f_hz", "mass_ratio"], suffixes=("_off", "_on"))
         both["diff"] = both[f"{metric}_on"] - both[f"{metric}_off"]
         mr_log = bool((g["mass_ratio"].astype(float) > 0).all())
@@ -125,7 +145,9 @@ def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotat
             ("diff", both, "diff", f"DOB − no DOB [dB] (blue: DOB helps)\n{sub}", "RdBu_r", dnorm),
         ]
         panels = [p for p in panels if len(p[1])]
-        for which, df, value, title, cmap, nrm in panels:
+        singles = panels + [(FILE_NAME[c], by[c], metric, f"max |PSD dev. vs bare| [dB], {c}\n{sub}", "viridis", norm)
+                            for c in ("dob_corrected", "load_cell") if c in by]
+        for which, df, value, title, cmap, nrm in singles:
             fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
             m = _panel(ax, df, value, title, cmap, nrm, mr_log, annotate)
             fig.colorbar(m, ax=ax, label="dB")
@@ -139,6 +161,43 @@ def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotat
                 fig.colorbar(m, ax=ax, label="dB")
             files += _save(fig, out / f"{name}-panels", formats, dpi)
             plt.close(fig)
+        if by:
+            sub = f"{preset} preset, ζ = {zeta:g}, {dur:g} s signal, seed {seed}; outlined: the paper's specimens"
+            files += compensator_panels(by, out / f"{name}-compensators", metric, mr_log, sub, formats, dpi,
+                                        annotate)
+    return files
+
+
+def compensator_panels(by, stem, metric, mr_log, subtitle, formats=("png", "svg"), dpi=150, annotate=True):
+    """One panel per compensator (`by`: compensator -> its runs), on one colour
+    scale with one colour bar; returns the files written."""
+    import matplotlib.pyplot as plt
+    from matplotlib.colors import BoundaryNorm
+
+    comps = [c for c in COMPENSATORS if c in by]
+    vmax = max(float(np.nanmax(by[c][metric])) for c in comps)
+    levels = [v for v in LEVELS if v < vmax] + [next((v for v in LEVELS if v >= vmax), vmax)]
+    if len(levels) < 2:
+        levels = [0.0, max(vmax, LEVELS[1])]
+    cmap = plt.get_cmap("viridis")
+    norm = BoundaryNorm(levels, cmap.N)
+    # Two columns for four panels, so the figure keeps a page's proportions.
+    ncols = len(comps) if len(comps) <= 3 else 2
+    nrows = -(-len(comps) // ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(4.6 * ncols + 1.0, 3.7 * nrows + 0.5), sharex=True,
+                             sharey=True, constrained_layout=True, squeeze=False)
+    for ax, c in zip(axes.flat, comps):
+        m = _panel(ax, by[c], metric, TITLE[c], cmap, norm, mr_log, annotate, fine=True)
+        ax.label_outer()
+    for ax in list(axes.flat)[len(comps):]:
+        ax.set_visible(False)
+    cb = fig.colorbar(m, ax=axes.ravel().tolist(), ticks=levels, shrink=0.9,
+                      label="max |PSD deviation vs bare table|, 0.5–20 Hz [dB]")
+    cb.ax.set_yticklabels([f"{v:g}" for v in levels])
+    cb.ax.tick_params(labelsize=9)
+    fig.suptitle(f"Each compensator against the bare table under the same compensator\n({subtitle})", fontsize=10)
+    files = _save(fig, stem, formats, dpi)
+    plt.close(fig)
     return files
 
 

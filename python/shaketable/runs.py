@@ -1,14 +1,15 @@
 """One closed-loop run of a sweep, and the functions the workers execute.
 
 A `Run` is a point of the sweep: preset, specimen (natural frequency, mass
-ratio, damping ratio; or none: the bare table), DOB on/off and the signal
-(built-in docs/test-signal.md reference: duration and seed). Its `key` names it
-in the results file.
+ratio, damping ratio; or none: the bare table), compensator (none, or one of
+DobController's `compensator` items switched on) and the signal (built-in
+docs/test-signal.md reference: duration and seed). Its `key` names it in the
+results file.
 
 The worker functions take the FMUs as `FmuBlob`s (bytes), never as paths, and
 return small picklable results: a flat dict of metrics per run (a row of the
 results table); the bare run also returns its acceleration and PSD, the "vs
-bare" reference of every run with the same preset and signal.
+bare" reference of every run with the same preset, signal and compensator.
 """
 
 import hashlib
@@ -24,7 +25,14 @@ from . import cosim, spectra
 from .fmus import local_path
 from .presets import M_T, PRESETS, specimen_parameters
 
-SCHEMA = 1  # version of the row layout below
+# Version of the row layout below. 2: the `compensator` column, and each run's
+# "vs bare" reference is the bare table under the same compensator (1: DOB off).
+SCHEMA = 2
+
+# The sweep's compensator settings. "none" is the controller with dob_enabled =
+# false (its `compensator` left at the default); the others are that item of
+# DobController's `compensator` with dob_enabled = true.
+COMPENSATORS = ("none", "dob", "dob_corrected", "load_cell")
 
 # Columns that are a run's result (the same for the same binaries and inputs).
 METRIC_COLUMNS = [
@@ -43,15 +51,27 @@ class Run:
     f_hz: Optional[float] = None  # specimen natural frequency (fixed base); None: bare table
     mass_ratio: Optional[float] = None  # M_b / M_t
     zeta: Optional[float] = None  # specimen damping ratio
-    dob: bool = False
+    dob: Optional[bool] = None  # dob_enabled; None: from compensator (False if neither is given)
     duration_s: float = 40.0  # reference_duration (docs/test-signal.md)
     seed: int = 1  # reference_seed
     # "module:function" making a Python specimen (shaketable.specimens) from the run's
     # (mass, stiffness, damping); the plant then runs it with specimen_model = external.
     # Workers import the module, so it must be importable there (not __main__).
     specimen_factory: Optional[str] = None
+    # One of COMPENSATORS; None: "dob" if dob else "none". Given with dob, the two must agree.
+    compensator: Optional[str] = None
 
     def __post_init__(self):
+        c = self.compensator
+        if c is not None and c not in COMPENSATORS:
+            raise ValueError(f"Run: unknown compensator {c!r} (known: {', '.join(COMPENSATORS)})")
+        if c is None:
+            c = "dob" if self.dob else "none"
+        elif self.dob is not None and bool(self.dob) != (c != "none"):
+            raise ValueError(f"Run: compensator {c!r} contradicts dob={self.dob!r} "
+                             f"(compensator 'none' is dob=False, every other one dob=True)")
+        object.__setattr__(self, "compensator", c)
+        object.__setattr__(self, "dob", c != "none")
         if self.specimen_factory is not None:
             if self.f_hz is None:
                 raise ValueError(f"Run: specimen_factory {self.specimen_factory!r} needs f_hz, mass_ratio and zeta")
@@ -76,15 +96,18 @@ class Run:
 
     @property
     def key(self):
-        d = "dob" if self.dob else "nodob"
+        # none and dob keep the names they had before the compensator axis.
+        d = {"none": "nodob", "dob": "dob"}.get(self.compensator, self.compensator)
         if self.bare:
             return f"{self.signal_key}/bare/{d}"
         py = f"/py:{self.specimen_factory}" if self.specimen_factory else ""
         return f"{self.signal_key}/f{self.f_hz:.6g}/mr{self.mass_ratio:.6g}/z{self.zeta:.6g}{py}/{d}"
 
     def bare_run(self):
-        """The bare table (DOB off) under the same preset and signal."""
-        return Run(self.preset, None, None, None, False, self.duration_s, self.seed)
+        """The bare table under the same preset, signal and compensator: the
+        "vs bare" reference, so that a metric shows what the specimen does to the
+        table under that controller, not the compensator's effect on the bare table."""
+        return Run(self.preset, None, None, None, None, self.duration_s, self.seed, compensator=self.compensator)
 
     def specimen(self, m_t=M_T):
         if self.bare:
@@ -112,8 +135,10 @@ class Run:
 
     def ctrl_start(self):
         d = dict(PRESETS[self.preset])
+        if self.compensator != "none":
+            d["compensator"] = self.compensator
         d.update({
-            "dob_enabled": bool(self.dob),
+            "dob_enabled": self.compensator != "none",
             "reference_source": "builtin",
             "reference_duration": float(self.duration_s),
             "reference_seed": int(self.seed),

@@ -3,11 +3,11 @@
     python -m shaketable.sweep --grid --freq 1:20:12:log --mass-ratio 0.05:0.5:4:log --out out/sweep
 
 A sweep is a list of `Run`s (a grid or a random sample over specimen
-frequency, mass ratio, damping ratio, DOB on/off and preset). For every
-(preset, signal) the bare table runs once; its PSD is the "vs bare" reference
-of all runs with that preset and signal. Each finished run appends one JSON
-line to `<out>/results.jsonl` at once; a sweep started again with the same
-`--out` skips the runs already there (resume). The table of all runs is then
+frequency, mass ratio, damping ratio, compensator and preset). For every
+(preset, signal, compensator) the bare table runs once; its PSD is the "vs
+bare" reference of all runs with that preset, signal and compensator. Each
+finished run appends one JSON line to `<out>/results.jsonl` at once; a sweep
+started again with the same `--out` skips the runs already there (resume). The table of all runs is then
 written as `results.parquet` and `results.csv`, and the heat maps as PNG + SVG.
 
 Execution: a local Dask cluster on this machine by default
@@ -32,7 +32,7 @@ import numpy as np
 
 from .fmus import as_blob
 from .presets import PRESETS, ZETA_PAPER
-from .runs import METRIC_COLUMNS, Run, plant_m_t, run_bare, run_specimen
+from .runs import COMPENSATORS, METRIC_COLUMNS, SCHEMA, Run, plant_m_t, run_bare, run_specimen
 
 RESULTS = "results.jsonl"
 
@@ -64,24 +64,64 @@ def parse_axis(text):
         raise ValueError(f"axis {text!r}: expected numbers a,b,c or lo:hi:n[:log]") from None
 
 
-def _dobs(dob):
-    return {"both": (False, True), "on": (True,), "off": (False,)}[dob]
+def parse_compensators(text):
+    """The list of --compensator: names of COMPENSATORS, comma-separated (or an
+    iterable of them), each once, in the order given."""
+    items = text.split(",") if isinstance(text, str) else list(text)
+    names = [str(x).strip() for x in items if str(x).strip()]
+    if not names:
+        raise ValueError(f"--compensator {text!r}: give at least one of {', '.join(COMPENSATORS)}")
+    for x in names:
+        if x not in COMPENSATORS:
+            raise ValueError(f"--compensator {text!r}: unknown compensator {x!r} (known: {', '.join(COMPENSATORS)})")
+    return list(dict.fromkeys(names))
 
 
-def grid(freqs, mass_ratios, zetas=(ZETA_PAPER,), dob="both", presets=("tuned",), duration_s=40.0, seed=1,
-         specimen_factory=None):
-    """Every combination of the axes (specimen_factory: see Run)."""
+def compensator_settings(dob=None, compensators=None):
+    """The compensators a sweep runs, from --dob and --compensator.
+
+    --dob alone is the older form: off = none, on = dob, both = none,dob (also
+    the default when neither is given). --compensator alone runs its list.
+    Together, --dob says whether the listed compensators are on: on = all of
+    them (none may not be listed), both = them and none, off = none only (no
+    other compensator may be listed).
+    """
+    if dob not in (None, "both", "on", "off"):
+        raise ValueError(f"--dob {dob!r}: expected both, on or off")
+    if compensators is None:
+        return {None: ["none", "dob"], "both": ["none", "dob"], "on": ["dob"], "off": ["none"]}[dob]
+    names = parse_compensators(compensators)
+    text = ",".join(names)
+    on = [c for c in names if c != "none"]
+    if dob == "on" and "none" in names:
+        raise ValueError(f"--compensator {text}: 'none' contradicts --dob on (drop --dob, or drop none)")
+    if dob == "off" and on:
+        raise ValueError(f"--compensator {text}: {on[0]} contradicts --dob off (--dob off runs only none)")
+    if dob == "both":
+        if not on:
+            raise ValueError(f"--compensator {text}: --dob both needs a compensator to switch on besides none")
+        return ["none"] + on
+    return names
+
+
+def grid(freqs, mass_ratios, zetas=(ZETA_PAPER,), dob=None, presets=("tuned",), duration_s=40.0, seed=1,
+         specimen_factory=None, compensators=None):
+    """Every combination of the axes (specimen_factory: see Run; dob and
+    compensators: see compensator_settings)."""
+    comps = compensator_settings(dob, compensators)
     return [
-        Run(p, float(f), float(mr), float(z), d, float(duration_s), int(seed), specimen_factory)
-        for p, z, mr, f, d in itertools.product(presets, zetas, mass_ratios, freqs, _dobs(dob))
+        Run(p, float(f), float(mr), float(z), None, float(duration_s), int(seed), specimen_factory, c)
+        for p, z, mr, f, c in itertools.product(presets, zetas, mass_ratios, freqs, comps)
     ]
 
 
 def random_sample(n, freq_range=(1.0, 20.0), mass_ratio_range=(0.05, 0.5), zeta_range=(ZETA_PAPER, ZETA_PAPER),
-                  dob="both", presets=("tuned",), duration_s=40.0, seed=1, sample_seed=0, specimen_factory=None):
+                  dob=None, presets=("tuned",), duration_s=40.0, seed=1, sample_seed=0, specimen_factory=None,
+                  compensators=None):
     """n specimens drawn at random: frequency log-uniform, mass ratio uniform,
-    damping ratio log-uniform; each run with every DOB setting and preset (so
-    the DOB on/off pairs share their specimen)."""
+    damping ratio log-uniform; each run with every compensator setting and
+    preset (so the settings of one specimen share it)."""
+    comps = compensator_settings(dob, compensators)
     rng = np.random.default_rng(sample_seed)
     lf = np.log(freq_range)
     lz = np.log(zeta_range)
@@ -89,8 +129,8 @@ def random_sample(n, freq_range=(1.0, 20.0), mass_ratio_range=(0.05, 0.5), zeta_
     mr = rng.uniform(mass_ratio_range[0], mass_ratio_range[1], n)
     z = np.exp(rng.uniform(lz[0], lz[1], n))
     return [
-        Run(p, float(fi), float(mi), float(zi), d, float(duration_s), int(seed), specimen_factory)
-        for p in presets for fi, mi, zi in zip(f, mr, z) for d in _dobs(dob)
+        Run(p, float(fi), float(mi), float(zi), None, float(duration_s), int(seed), specimen_factory, c)
+        for p in presets for fi, mi, zi in zip(f, mr, z) for c in comps
     ]
 
 
@@ -132,7 +172,7 @@ class ResultsFile:
 
 
 def _bare_cache_path(out, bare, plant, ctrl):
-    name = bare.signal_key.replace("/", "_")
+    name = f"{bare.signal_key}-{bare.compensator}".replace("/", "_")  # one bare table per compensator
     return pathlib.Path(out) / "bare" / f"{name}-{plant.sha256[:12]}-{ctrl.sha256[:12]}.npz"
 
 
@@ -212,13 +252,15 @@ def run_sweep(runs, out, plant=None, controller=None, client=None, scheduler=Non
     results = ResultsFile(out / RESULTS)
 
     def current(row):
-        return row.get("plant_sha256") == plant.sha256 and row.get("controller_sha256") == ctrl.sha256
+        return (row.get("plant_sha256") == plant.sha256 and row.get("controller_sha256") == ctrl.sha256
+                and row.get("schema") == SCHEMA)
 
     rows = results.load()
     done = {r["key"] for r in rows if current(r)}
     stale = {r["key"] for r in rows if not current(r)} - done
     if stale:
-        log(f"{len(stale)} run(s) in {results.path} were made with other FMUs: they run again")
+        log(f"{len(stale)} run(s) in {results.path} were made with other FMUs or an older row layout: "
+            f"they run again")
 
     specimen_runs = list(dict.fromkeys(r for r in runs if not r.bare))
     todo = [r for r in specimen_runs if r.key not in done]
@@ -351,7 +393,7 @@ def _run_dask(client, plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, o
 # ---- the table -------------------------------------------------------------
 
 COLUMNS = [
-    "key", "kind", "preset", "f_hz", "mass_ratio", "zeta", "dob", "duration_s", "seed",
+    "key", "kind", "preset", "f_hz", "mass_ratio", "zeta", "compensator", "dob", "duration_s", "seed",
     "M_t", "M_b", "K_b", "C_b",
 ] + METRIC_COLUMNS + [
     "error", "warnings", "n_steps", "loop_s", "task_s", "cpu_s", "us_per_step", "host", "pid", "bare_key",
@@ -361,12 +403,12 @@ COLUMNS = [
 
 def build_table(rows, plant=None, ctrl=None):
     """A DataFrame of the rows (the last row of each key wins); with the FMUs
-    given, only rows made with them."""
+    given, only rows made with them and the current row layout."""
     import pandas as pd
 
     if plant is not None:
         rows = [r for r in rows if r.get("plant_sha256") == plant.sha256
-                and r.get("controller_sha256") == ctrl.sha256]
+                and r.get("controller_sha256") == ctrl.sha256 and r.get("schema") == SCHEMA]
     last = {}
     for r in rows:
         last[r["key"]] = r
@@ -378,8 +420,9 @@ def build_table(rows, plant=None, ctrl=None):
             df[c] = None
     df = df[COLUMNS + [c for c in df.columns if c not in COLUMNS]]
     df["_bare"] = df["kind"] != "bare"
-    df = df.sort_values(["preset", "duration_s", "seed", "_bare", "zeta", "mass_ratio", "f_hz", "dob"],
-                        na_position="first", kind="stable").drop(columns="_bare").reset_index(drop=True)
+    df["_comp"] = [COMPENSATORS.index(c) if c in COMPENSATORS else len(COMPENSATORS) for c in df["compensator"]]
+    df = df.sort_values(["preset", "duration_s", "seed", "_bare", "zeta", "mass_ratio", "f_hz", "_comp"],
+                        na_position="first", kind="stable").drop(columns=["_bare", "_comp"]).reset_index(drop=True)
     return df
 
 
@@ -396,18 +439,20 @@ def write_table(table, out):
 
 
 def summarize(table):
-    """Text: per specimen, max |dev vs bare| without and with the DOB."""
+    """Text: per specimen, max |dev vs bare| under each compensator (each
+    against the bare table under the same compensator)."""
     s = table[(table["kind"] == "specimen")]
     if s.empty:
         return "no specimen runs"
     idx = ["preset", "duration_s", "seed", "zeta", "mass_ratio", "f_hz"]
-    piv = s.pivot_table(index=idx, columns="dob", values="vs_bare_max_abs_dev_db", aggfunc="first")
-    lines = [f"{'preset':7s} {'T':>4s} {'zeta':>7s} {'M_b/M_t':>8s} {'f [Hz]':>7s}  {'no DOB':>7s} {'DOB':>7s}"
-             f" {'DOB-no':>7s}   max |dev vs bare| [dB]"]
+    piv = s.pivot_table(index=idx, columns="compensator", values="vs_bare_max_abs_dev_db", aggfunc="first")
+    comps = [c for c in COMPENSATORS if c in piv.columns]
+    head = "".join(f" {c:>13s}" for c in comps)
+    lines = [f"{'preset':7s} {'T':>4s} {'zeta':>7s} {'M_b/M_t':>8s} {'f [Hz]':>7s} {head}"
+             f"   max |dev vs bare| [dB]"]
     for k, row in piv.iterrows():
-        off = row.get(False, float("nan"))
-        on = row.get(True, float("nan"))
-        lines.append(f"{k[0]:7s} {k[1]:4g} {k[3]:7.4g} {k[4]:8.4g} {k[5]:7.3f}  {off:7.2f} {on:7.2f} {on - off:+7.2f}")
+        vals = "".join(f" {row.get(c, float('nan')):13.2f}" for c in comps)
+        lines.append(f"{k[0]:7s} {k[1]:4g} {k[3]:7.4g} {k[4]:8.4g} {k[5]:7.3f} {vals}")
     return "\n".join(lines)
 
 
@@ -434,12 +479,18 @@ def build_parser():
     mode.add_argument("--grid", action="store_true", help="every combination of the axes (the default)")
     mode.add_argument("--random", type=int, metavar="N",
                       help="N specimens drawn at random within the axes' ranges (frequency and damping "
-                           "log-uniform, mass ratio uniform), each with every --dob setting and --preset")
+                           "log-uniform, mass ratio uniform), each with every compensator and --preset")
     p.add_argument("--freq", default="1:20:12:log",
                    help="specimen natural frequencies [Hz]: a,b,c | lo:hi:n | lo:hi:n:log (K_b = M_b (2 pi f)^2)")
     p.add_argument("--mass-ratio", default="0.05:0.5:4:log", help="M_b / M_t (M_t = 2700 kg): same forms")
     p.add_argument("--zeta", default=str(ZETA_PAPER), help="damping ratios (C_b = 2 zeta sqrt(K_b M_b)): same forms")
-    p.add_argument("--dob", choices=("both", "on", "off"), default="both", help="DOB settings to run")
+    p.add_argument("--compensator", default=None, metavar="LIST",
+                   help=f"comma list of compensators ({', '.join(COMPENSATORS)}): none = dob_enabled false, "
+                        "the others = that controller compensator on; each runs against the bare table under "
+                        "the same compensator (default: none,dob, or what --dob says)")
+    p.add_argument("--dob", choices=("both", "on", "off"), default=None,
+                   help="the older form: off = none, on = dob, both = none,dob (the default); with "
+                        "--compensator: on = every listed one on, both = them and none, off = none only")
     p.add_argument("--preset", default="tuned", help=f"comma list of presets ({', '.join(PRESETS)})")
     p.add_argument("--duration", type=float, default=40.0,
                    help="reference_duration [s] of the built-in signal (>= 6.6 s: one Welch segment)")
@@ -471,8 +522,8 @@ def runs_from_args(a):
     freqs, mrs, zetas = parse_axis(a.freq), parse_axis(a.mass_ratio), parse_axis(a.zeta)
     if a.random:
         return random_sample(a.random, _range(freqs), _range(mrs), _range(zetas), a.dob, presets,
-                             a.duration, a.seed, a.sample_seed, a.specimen_factory)
-    return grid(freqs, mrs, zetas, a.dob, presets, a.duration, a.seed, a.specimen_factory)
+                             a.duration, a.seed, a.sample_seed, a.specimen_factory, a.compensator)
+    return grid(freqs, mrs, zetas, a.dob, presets, a.duration, a.seed, a.specimen_factory, a.compensator)
 
 
 def main(argv=None):

@@ -20,6 +20,8 @@ ROOT = Path(__file__).resolve().parents[2]
     (["--duration", "5"], "shorter than one 32768-point Welch segment"),
     (["--duration", "abc"], "--duration"),
     (["--mass-ratio", "0.1,x"], "0.1,x"),
+    (["--compensator", "loadcell"], "unknown compensator 'loadcell'"),
+    (["--dob", "off", "--compensator", "load_cell"], "load_cell contradicts --dob off"),
 ])
 def test_sweep_errors_are_one_line(tmp_path, args, says):
     r = subprocess.run([sys.executable, "-m", "shaketable.sweep", *args, "--out", str(tmp_path), "--dry-run"],

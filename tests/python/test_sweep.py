@@ -82,7 +82,9 @@ def test_axes_and_keys():
     runs = sweep.grid([1.0, 2.0], [0.1, 0.2, 0.3], zetas=[0.001, 0.01], presets=("tuned", "paper"))
     assert len(runs) == 2 * 3 * 2 * 2 * 2
     assert len({r.key for r in runs}) == len(runs)
-    assert {r.bare_run().key for r in runs} == {"tuned/T40/seed1/bare/nodob", "paper/T40/seed1/bare/nodob"}
+    # Each run's baseline is the bare table under its own compensator (none or dob here).
+    assert {r.bare_run().key for r in runs} == {f"{p}/T40/seed1/bare/{d}" for p in ("tuned", "paper")
+                                                for d in ("nodob", "dob")}
     r = Run("tuned", 5.0, 0.2, 0.01, True)
     m_b, k_b, c_b = r.specimen()
     assert m_b == pytest.approx(540.0)
@@ -91,6 +93,7 @@ def test_axes_and_keys():
     assert r.ctrl_start()["dob_enabled"] is True and r.ctrl_start()["reference_duration"] == 40.0
     sample = sweep.random_sample(5, (1, 20), (0.05, 0.5), sample_seed=3)
     assert len(sample) == 10 and all(1 <= s.f_hz <= 20 and 0.05 <= s.mass_ratio <= 0.5 for s in sample)
+    assert [s.compensator for s in sample[:2]] == ["none", "dob"]
     assert [s.key for s in sample] == [s.key for s in sweep.random_sample(5, (1, 20), (0.05, 0.5), sample_seed=3)]
     with pytest.raises(ValueError):
         Run(duration_s=5.0)  # shorter than one Welch segment
@@ -98,11 +101,11 @@ def test_axes_and_keys():
 
 def test_serial_sweep_is_sane(serial):
     t = serial.table
-    assert len(t) == 5 and (t["kind"] == "bare").sum() == 1
+    assert len(t) == 6 and (t["kind"] == "bare").sum() == 2  # the bare table without and with the DOB
     assert (t["error"] == "").all() and t["finite"].all()
     assert len(set(t["reference_sha256"])) == 1  # every run saw the same signal
-    bare = t[t["kind"] == "bare"].iloc[0]
-    assert bare["vs_bare_max_abs_dev_db"] == 0.0 and bare["nrmse_vs_bare"] == 0.0
+    for _, bare in t[t["kind"] == "bare"].iterrows():
+        assert bare["vs_bare_max_abs_dev_db"] == 0.0 and bare["nrmse_vs_bare"] == 0.0
     s = t[t["kind"] == "specimen"].set_index(["f_hz", "dob"])
     # The paper's 13.2 Hz specimen: a deep notch without the DOB, far less with it.
     assert s.loc[(13.2, False), "vs_bare_max_abs_dev_db"] > 10.0
@@ -138,31 +141,38 @@ def test_resume_runs_only_the_rest(blobs, cluster, serial, tmp_path):
     c, client = cluster
     runs = _runs()
     first = sweep.run_sweep(runs[:2], tmp_path, *blobs, client=client, progress=False, plots=False)
-    assert sorted(first.ran) == sorted([runs[0].bare_run().key] + [r.key for r in runs[:2]])
+    # runs[:2] are one specimen without and with the DOB: two bare runs.
+    first_bares = [runs[0].bare_run().key, runs[1].bare_run().key]
+    assert sorted(first.ran) == sorted(first_bares + [r.key for r in runs[:2]])
     # The interruption cut the next line short.
     with open(tmp_path / sweep.RESULTS, "a") as fh:
         fh.write('{"key": "' + runs[2].key + '", "finite": tr')
     # The full sweep on the same cluster, reached by its address (as --scheduler does).
     full = sweep.run_sweep(runs, tmp_path, *blobs, scheduler=c.scheduler_address, progress=False, plots=False)
-    assert sorted(full.ran) == sorted(r.key for r in runs[2:])  # the bare came from its cache
-    assert sorted(full.skipped) == sorted([runs[0].bare_run().key] + [r.key for r in runs[:2]])
+    assert sorted(full.ran) == sorted(r.key for r in runs[2:])  # the bares came from their cache
+    assert sorted(full.skipped) == sorted(first_bares + [r.key for r in runs[:2]])
     a, b = _metrics(serial.table), _metrics(full.table)
     assert list(a.index) == list(b.index)
     for col in METRIC_COLUMNS:
         assert (a[col] == b[col]).all(), col
     # Done: nothing runs again.
     again = sweep.run_sweep(runs, tmp_path, *blobs, client=client, progress=False, plots=False)
-    assert again.ran == [] and len(again.table) == 5
-    # A row made with other FMUs does not count as done: that run repeats.
+    assert again.ran == [] and len(again.table) == 6
+    # A row made with other FMUs, or with the row layout of before the compensator
+    # axis (schema 1: every run against the bare table without the DOB), does not
+    # count as done: that run repeats.
     lines = (tmp_path / sweep.RESULTS).read_text().splitlines()
     rows = [json.loads(x) for x in lines if x.endswith("}")]
-    stale = next(r for r in rows if r["key"] == runs[3].key)
-    stale["plant_sha256"] = "0" * 64
+    for r in rows:
+        if r["key"] == runs[3].key:
+            r["plant_sha256"] = "0" * 64
+        if r["key"] == runs[2].key:
+            r["schema"] = 1
     with open(tmp_path / sweep.RESULTS, "w") as fh:
         for r in rows:
-            fh.write(json.dumps(stale if r["key"] == runs[3].key else r) + "\n")
+            fh.write(json.dumps(r) + "\n")
     redo = sweep.run_sweep(runs, tmp_path, *blobs, serial=True, progress=False, plots=False)
-    assert redo.ran == [runs[3].key]
+    assert sorted(redo.ran) == sorted([runs[2].key, runs[3].key])
     assert (_metrics(redo.table)[METRIC_COLUMNS].equals(a[METRIC_COLUMNS]))
 
 
@@ -171,4 +181,4 @@ def test_cli_dry_run(capsys):
                        "--out", "unused", "--dry-run"]) == 0
     out = capsys.readouterr()
     assert len(out.out.split()) == 3 * 2 * 2 * 2
-    assert "24 runs + 2 bare" in out.err
+    assert "24 runs + 4 bare" in out.err  # per preset, the bare table without and with the DOB

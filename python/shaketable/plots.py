@@ -25,8 +25,7 @@ import numpy as np
 from .runs import COMPENSATORS
 
 METRIC = "vs_bare_max_abs_dev_db"
-# File name and panel title of each compensator.
-FILE_NAME = {"none": "nodob", "dob": "dob", "dob_corrected": "dob_corrected", "load_cell": "load_cell"}
+# Panel title of each compensator.
 TITLE = {"none": "none (dob_enabled = false)", "dob": "dob (the paper's DOB)",
          "dob_corrected": "dob_corrected (exact observer)", "load_cell": "load_cell (measured base force)"}
 # The shared scale of the compensators figure [dB]: 0.5 dB is the target of the
@@ -145,7 +144,7 @@ def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotat
             ("diff", both, "diff", f"DOB − no DOB [dB] (blue: DOB helps)\n{sub}", "RdBu_r", dnorm),
         ]
         panels = [p for p in panels if len(p[1])]
-        singles = panels + [(FILE_NAME[c], by[c], metric, f"max |PSD dev. vs bare| [dB], {c}\n{sub}", "viridis", norm)
+        singles = panels + [(c, by[c], metric, f"max |PSD dev. vs bare| [dB], {c}\n{sub}", "viridis", norm)
                             for c in ("dob_corrected", "load_cell") if c in by]
         for which, df, value, title, cmap, nrm in singles:
             fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)

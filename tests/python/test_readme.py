@@ -159,5 +159,5 @@ def test_python_package_sweep_example_runs(monkeypatch, tmp_path, plant_fmu, con
     env = {}
     exec(small, env)
     t = env["res"].table
-    # 2 frequencies x 1 mass ratio x DOB off/on, plus the bare table.
-    assert len(t) == 5 and (t["error"].fillna("") == "").all()
+    # 2 frequencies x 1 mass ratio x DOB off/on, plus the bare table without and with the DOB.
+    assert len(t) == 6 and (t["error"].fillna("") == "").all()

@@ -27,8 +27,15 @@ use crate::table::{Causality, Initial, Kind, ModelInfo, Variability, LOG_CATEGOR
 use crate::units::{self, UnitDef};
 use serde::Serialize;
 
-/// `generationTool`: this crate and its version (no date, so output is reproducible).
+/// `generationTool`: this crate and its version.
 pub const GENERATION_TOOL: &str = concat!("shaketable model-description ", env!("CARGO_PKG_VERSION"));
+
+/// `generationDateAndTime`: the date of the commit built (see build.rs), so
+/// two builds of one commit give the same XML; `None` outside a git clone
+/// without SOURCE_DATE_EPOCH.
+pub fn generation_date_and_time() -> Option<&'static str> {
+    Some(env!("GENERATION_DATE_AND_TIME")).filter(|s| !s.is_empty())
+}
 
 /// The complete `modelDescription.xml` of `info`, with GUID `guid`.
 ///
@@ -197,6 +204,7 @@ fn describe(info: &ModelInfo, guid: &str) -> ParsedDescription {
         author: text(info.author),
         version: text(info.version),
         generation_tool: Some(GENERATION_TOOL.into()),
+        generation_date_and_time: generation_date_and_time().map(Into::into),
         variable_naming_convention: Some("flat".into()),
         number_of_event_indicators: Some(0),
         co_simulation: Some(co_simulation(info.model_identifier)),

@@ -6,7 +6,7 @@
 
 use super::schema::*;
 use super::{base_unit, causality_name, co_simulation, initial_name, used_units, variability_name};
-use super::{effective_initial, GENERATION_TOOL};
+use super::{effective_initial, generation_date_and_time, GENERATION_TOOL};
 use crate::table::{Causality, Initial, Kind, ModelInfo, Variable, LOG_CATEGORIES};
 
 /// Every difference between `parsed` and the description of `info` with `guid`:
@@ -22,6 +22,7 @@ pub fn check_matches(info: &ModelInfo, guid: &str, parsed: &ParsedDescription) -
     d.eq("author", &text(&p.author), &info.author);
     d.eq("version", &text(&p.version), &info.version);
     d.eq("generationTool", &text(&p.generation_tool), &GENERATION_TOOL);
+    d.eq("generationDateAndTime", &p.generation_date_and_time.as_deref(), &generation_date_and_time());
     d.eq("variableNamingConvention", &p.variable_naming_convention.as_deref().unwrap_or("flat"), &"flat");
     d.eq("numberOfEventIndicators", &p.number_of_event_indicators.unwrap_or(0), &0);
     match &p.co_simulation {

@@ -33,6 +33,9 @@ pub struct ParsedDescription {
     /// `generationTool`.
     #[serde(rename = "@generationTool", default, skip_serializing_if = "Option::is_none")]
     pub generation_tool: Option<String>,
+    /// `generationDateAndTime` (ISO 8601, UTC).
+    #[serde(rename = "@generationDateAndTime", default, skip_serializing_if = "Option::is_none")]
+    pub generation_date_and_time: Option<String>,
     /// `variableNamingConvention` ("flat" when absent).
     #[serde(rename = "@variableNamingConvention", default, skip_serializing_if = "Option::is_none")]
     pub variable_naming_convention: Option<String>,

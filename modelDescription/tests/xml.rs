@@ -21,7 +21,11 @@ fn round_trip_matches_the_table() {
 #[test]
 fn output_is_deterministic() {
     assert_eq!(sample_xml(), sample_xml());
-    assert!(!sample_xml().contains("generationDateAndTime"));
+    // The date is the commit's, fixed at build time, not the clock's.
+    match model_description::xml::generation_date_and_time() {
+        Some(d) => assert!(sample_xml().contains(&format!("generationDateAndTime=\"{d}\""))),
+        None => assert!(!sample_xml().contains("generationDateAndTime")),
+    }
 }
 
 #[test]

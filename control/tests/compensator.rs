@@ -102,7 +102,7 @@ fn force_path_dc_gain_is_the_designs() {
 fn binomial_low_pass_has_no_lag_in_band() {
     // 1 − B(f; k, m) is of order s^(m+1): doubling a small ω multiplies it by 2^(m+1)
     // (to 1 %, the next-order term's share at ω/ω_c ≈ 1e-3).
-    for (f, k, m) in [(450.0, 7, 2), (700.0, 3, 1), (150.0, 8, 3)] {
+    for (f, k, m) in [(450.0, 7, 2), (700.0, 3, 1), (120.0, 9, 4), (150.0, 8, 3)] {
         let e = |w: f64| (Complex::ONE - q_at(&[(f, k, m)], Complex::new(0.0, w))).abs();
         let w = 2.0 * PI * f * 1e-3;
         let ratio = e(2.0 * w) / e(w);
@@ -114,6 +114,34 @@ fn binomial_low_pass_has_no_lag_in_band() {
     let q = q_at(&q_factors(&params(CompensatorKind::LoadCell, 0).compensator), Complex::new(0.0, 2.0 * PI * 20.0));
     assert!((q.abs() - 1.0 - 0.0033).abs() < 0.0001, "|Q(20 Hz)| − 1 = {}", q.abs() - 1.0);
     assert!((q.arg().to_degrees() - 0.16).abs() < 0.005, "arg Q(20 Hz) = {}°", q.arg().to_degrees());
+}
+
+#[test]
+fn corrected_q_has_its_designed_in_band_error() {
+    // 1 − B(f; 9, 4) = [C(9,5) x⁵ + C(9,6) x⁶ + …]/(1 + x)⁹ with x = jω/(2πf):
+    // at 20 Hz and f = 120 Hz this sum, taken to all orders, is the exact error.
+    // It must equal q_at's direct evaluation to rounding (1e-12), and land at
+    // −1.40 % and −0.16° (the figures quoted in the docs, to ±0.005 % / ±0.005°).
+    let p = params(CompensatorKind::DobCorrected, 0);
+    assert_eq!(q_factors(&p.compensator), vec![(120.0, 9, 4)]);
+    let x = Complex::new(0.0, 20.0 / 120.0);
+    let (mut tail, mut xi, mut c) = (Complex::ZERO, Complex::ONE, 1.0);
+    for i in 0..=9 {
+        if i >= 5 {
+            tail += xi.scale(c);
+        }
+        xi = xi * x;
+        c = c * (9 - i) as f64 / (i + 1) as f64;
+    }
+    let den = (0..9).fold(Complex::ONE, |a, _| a * (Complex::ONE + x));
+    let q = q_at(&q_factors(&p.compensator), Complex::new(0.0, 2.0 * PI * 20.0));
+    assert!((Complex::ONE - tail / den - q).abs() < 1e-12, "1 − tail = {:?}, q_at = {q:?}", Complex::ONE - tail / den);
+    assert!((q.abs() - 1.0 + 0.0140).abs() < 0.00005, "|Q(20 Hz)| − 1 = {}", q.abs() - 1.0);
+    assert!((q.arg().to_degrees() + 0.16).abs() < 0.005, "arg Q(20 Hz) = {}°", q.arg().to_degrees());
+    // The design study's B(150 Hz; 8, 3) instead leads by +0.97° at 20 Hz: the
+    // phase error that cost it −1.9 dB on the 20 Hz specimen (docs/compensators.md).
+    let old = q_at(&[(150.0, 8, 3)], Complex::new(0.0, 2.0 * PI * 20.0));
+    assert!((old.arg().to_degrees() - 0.974).abs() < 0.001, "arg B(150; 8, 3) at 20 Hz = {}°", old.arg().to_degrees());
 }
 
 #[test]

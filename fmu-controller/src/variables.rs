@@ -223,8 +223,8 @@ pub static VARIABLES: &[Variable] = &[
         "load_cell: corner of the first Q factor B(f; 7, 2); below the Nyquist frequency 1/(2 Ts)"),
     ranged(LOAD_CELL_Q_F2, "load_cell_q_f2", "Hz", 700.0, 1e-3, 2500.0,
         "load_cell: corner of the second Q factor B(f; 3, 1); below the Nyquist frequency 1/(2 Ts)"),
-    ranged(DOB_CORRECTED_Q_F, "dob_corrected_q_f", "Hz", 150.0, 1e-3, 2500.0,
-        "dob_corrected: corner of Q = B(f; 8, 3); above about 150-200 Hz the observer loop goes unstable"),
+    ranged(DOB_CORRECTED_Q_F, "dob_corrected_q_f", "Hz", 120.0, 1e-3, 2500.0,
+        "dob_corrected: corner of Q = B(f; 9, 4); above about 150 Hz the observer loop goes unstable"),
     ranged(DOB_CORRECTED_PISTON_POLE, "dob_corrected_piston_pole", "Hz", 1500.0, 1e-3, 2500.0,
         "dob_corrected: double pole on the Y_p channel that makes g_pm = M_a s^2 + C_af s proper"),
     Variable {

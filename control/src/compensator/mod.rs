@@ -5,7 +5,7 @@
 //!
 //! ```text
 //! load_cell:      D = D_lc (measured),                                 Q = B(450 Hz; 7, 2)·B(700 Hz; 3, 1)
-//! dob_corrected:  D̂ = A_a P_m − g_pm (ω_e/(s+ω_e))² Y_p − M_t Y_ta,  Q = B(150 Hz; 8, 3),  ω_e = 2π·1500
+//! dob_corrected:  D̂ = A_a P_m − g_pm (ω_e/(s+ω_e))² Y_p − M_t Y_ta,  Q = B(120 Hz; 9, 4),  ω_e = 2π·1500
 //! ```
 //!
 //! D̂ is exact for the plant's equations (A_a P_m = g_pm Y_p + N_t and
@@ -94,7 +94,11 @@ pub struct CompensatorParams {
     pub load_cell_q_f1: f64,
     /// Second corner of the load-cell Q, B(f; 3, 1) \[Hz\]. FMU: `load_cell_q_f2`.
     pub load_cell_q_f2: f64,
-    /// Corner of the corrected observer's Q, B(f; 8, 3) \[Hz\]. FMU: `dob_corrected_q_f`.
+    /// Corner of the corrected observer's Q, B(f; 9, 4) \[Hz\]. FMU: `dob_corrected_q_f`.
+    /// Default 120 Hz: the in-band error of Q at 20 Hz is then −1.4 % in gain
+    /// and −0.16° in phase, and the observer loop has a gain margin of 8 dB on
+    /// the bare table (the design study's B(150 Hz; 8, 3) had a +0.97° lead at
+    /// 20 Hz, worth about −1.5 dB per degree there; see docs/compensators.md).
     pub corrected_q_f: f64,
     /// Double pole on the corrected observer's Y_p channel \[Hz\]. FMU: `dob_corrected_piston_pole`.
     pub corrected_piston_pole_hz: f64,
@@ -109,7 +113,7 @@ impl Default for CompensatorParams {
             delay_samples: 0,
             load_cell_q_f1: 450.0,
             load_cell_q_f2: 700.0,
-            corrected_q_f: 150.0,
+            corrected_q_f: 120.0,
             corrected_piston_pole_hz: 1500.0,
         }
     }
@@ -161,11 +165,17 @@ impl CompensatorParams {
     }
 }
 
+/// (k, m) of the corrected observer's Q = B(f; k, m). k − m = 5 is the least
+/// roll-off that keeps Q·F proper (F rises as s⁵); m = 4 makes 1 − Q of order
+/// s⁵, whose leading term is a phase error that the 20 Hz specimen tolerates,
+/// where m = 3 leaves an s⁴ term of 2 % at 20 Hz with a 150 Hz corner.
+pub const CORRECTED_Q_ORDER: (usize, usize) = (9, 4);
+
 /// The low-pass of each design as (corner Hz, k, m) binomial factors.
 pub fn q_factors(c: &CompensatorParams) -> Vec<(f64, usize, usize)> {
     match c.kind {
         CompensatorKind::LoadCell => vec![(c.load_cell_q_f1, 7, 2), (c.load_cell_q_f2, 3, 1)],
-        _ => vec![(c.corrected_q_f, 8, 3)],
+        _ => vec![(c.corrected_q_f, CORRECTED_Q_ORDER.0, CORRECTED_Q_ORDER.1)],
     }
 }
 

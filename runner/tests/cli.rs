@@ -358,13 +358,16 @@ fn compensator_subset(dir: &Path, keep: &[&str]) -> PathBuf {
 }
 
 #[test]
-fn load_cell_keeps_stiff_specimens_within_half_a_db_of_the_bare_table() {
-    // The target of docs/compensators.md on the nominal plant, Gauss–Seidel,
+fn force_compensators_keep_stiff_specimens_near_the_bare_table() {
+    // The targets of docs/compensators.md on the nominal plant, Gauss–Seidel,
     // the full 40 s test (the metric's Welch bins need it): the three hardest
     // specimens (the interaction grows with frequency) stay within 0.5 dB of the
     // bare table under load_cell. Measured: +0.03, +0.07, −0.19 dB (seed 2005),
     // so a regression of the filter or its wiring by a few percent shows. The
     // paper's DOB on the same specimens is > 5 dB off, so the check can fail.
+    // dob_corrected: the 0.5 dB up to 14.3 Hz and 1.5 dB at 20 Hz.
+    // Measured +0.04, −0.11, −0.24 dB; its former Q, B(150 Hz; 8, 3), gave
+    // −1.94 dB at 20 Hz and would fail.
     let dir = tmp("load-cell");
     let file = compensator_subset(&dir, &["bare", "13.2Hz", "14.3Hz", "20Hz"]);
     let worst = |comp: &str| {
@@ -392,6 +395,12 @@ fn load_cell_keeps_stiff_specimens_within_half_a_db_of_the_bare_table() {
     assert_eq!(lc.len(), 3);
     for (name, db) in &lc {
         assert!(db.abs() <= 0.5, "load_cell, {name}: {db:+.2} dB vs the bare table (target 0.5)");
+    }
+    let corrected = worst("dob_corrected");
+    assert_eq!(corrected.len(), 3);
+    for (name, db) in &corrected {
+        let target = if name == "20Hz" { 1.5 } else { 0.5 };
+        assert!(db.abs() <= target, "dob_corrected, {name}: {db:+.2} dB vs the bare table (target {target})");
     }
     let dob = worst("dob");
     assert!(dob.iter().all(|(_, db)| db.abs() > 5.0), "the paper's DOB: {dob:?}");

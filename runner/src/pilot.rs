@@ -26,6 +26,10 @@ pub const GROWTH_LIMIT: f64 = 0.2;
 const MIN_R2: f64 = 0.9;
 /// Signals watched, by recorded column.
 const WATCHED: [&str; 2] = ["controller.valve_command", "plant.specimen_force"];
+/// ShakingTable.fmu's default `valve_command_max` \[V\], where the servo amplifier saturates.
+const VALVE_LIMIT_DEFAULT: f64 = 10.0;
+/// Length of the record before saturation in which an early saturation's growth is fitted \[s\].
+const EARLY_FIT_S: f64 = 0.5;
 
 /// A growing oscillation the pilot found.
 #[derive(Debug, Clone, PartialEq)]
@@ -122,6 +126,39 @@ pub fn growth(x: &[f64], fs: f64, t0: f64) -> Option<(f64, f64)> {
     best
 }
 
+/// A pilot's valve command reaching the valve's limit: at a small fraction of
+/// the reference a stable loop stays far below it (the full test signal needs
+/// about 2.5 V of 10 V), so it means an oscillation so fast that it saturated
+/// before the fit window of [`growth`] began (found: a 50 Hz storey under
+/// `dob_corrected`, about 10 1/s). Returns the growth rate \[1/s\] of the
+/// band-passed command's RMS in 50 ms blocks over the last [`EARLY_FIT_S`]
+/// before saturation, and its frequency from the zero crossings of the last
+/// 0.2 s \[Hz\].
+pub fn early_saturation(v: &[f64], fs: f64, limit: f64) -> Option<(f64, f64)> {
+    let n_sat = v.iter().position(|x| !(x.abs() < limit))?;
+    let y = band_pass(&v[..n_sat], fs);
+    let block = (0.05 * fs) as usize;
+    let start = n_sat.saturating_sub((EARLY_FIT_S * fs) as usize);
+    let pts: Vec<(f64, f64)> = (start..n_sat.saturating_sub(block - 1))
+        .step_by(block)
+        .map(|i| {
+            let ms = y[i..i + block].iter().map(|x| x * x).sum::<f64>() / block as f64;
+            ((i + block / 2) as f64 / fs, 0.5 * ms.max(1e-300).ln())
+        })
+        .collect();
+    let rate = if pts.len() >= 3 {
+        let m = pts.len() as f64;
+        let (tm, lm) = (pts.iter().map(|p| p.0).sum::<f64>() / m, pts.iter().map(|p| p.1).sum::<f64>() / m);
+        let sxy: f64 = pts.iter().map(|p| (p.0 - tm) * (p.1 - lm)).sum();
+        sxy / pts.iter().map(|p| (p.0 - tm).powi(2)).sum::<f64>()
+    } else {
+        f64::NAN
+    };
+    let tail = &y[n_sat.saturating_sub((0.2 * fs) as usize)..];
+    let crossings = tail.windows(2).filter(|w| (w[0] < 0.0) != (w[1] < 0.0)).count();
+    Some((rate, crossings as f64 / (2.0 * tail.len() as f64 / fs)))
+}
+
 /// Growing oscillations in each scenario of a pilot's results.
 pub fn findings(r: &Results, t0: f64) -> Vec<(String, Growth)> {
     let fs = 1.0 / r.h;
@@ -138,6 +175,19 @@ pub fn findings(r: &Results, t0: f64) -> Vec<(String, Growth)> {
                 .unwrap_or("dob")
                 .to_owned()
         };
+        let limit = o
+            .resolved
+            .applied
+            .iter()
+            .rev()
+            .find_map(|a| a.strip_prefix("plant.valve_command_max = ")?.split(' ').next()?.parse::<f64>().ok())
+            .unwrap_or(VALVE_LIMIT_DEFAULT);
+        let early = o.rec.column(WATCHED[0]).and_then(|v| early_saturation(v, fs, limit));
+        if let Some((rate, frequency)) = early {
+            let signal = format!("{} reaches the valve limit {limit} V and", WATCHED[0]);
+            out.push((o.scenario.name.clone(), Growth { signal, rate, frequency, compensator: compensator.clone() }));
+            continue;
+        }
         for name in WATCHED {
             let Some(x) = o.rec.column(name) else { continue };
             if let Some((rate, frequency)) = growth(x, fs, t0) {
@@ -226,4 +276,30 @@ pub fn check(b: &Batch, amplitude: f64, seconds: f64) -> Result<Option<String>> 
         100.0 * amplitude,
         lines.join("\n  ")
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn early_saturation_measures_the_growth_it_cuts_short() {
+        // 1 mV at 50 Hz growing at 10 1/s reaches 10 V at t = ln(1e4)/10 = 0.92 s.
+        // The 50 ms block RMS of e^{σt} sin(ωt) is exactly exponential in t but
+        // for the ripple of 2.5 cycles per block (a few %), so the fitted rate is
+        // within 5 %; 0.2 s of zero crossings is 10 cycles ± one crossing, 50 ± 2.5 Hz.
+        let fs = 5000.0;
+        let v: Vec<f64> = (0..10000)
+            .map(|i| {
+                let t = i as f64 / fs;
+                1e-3 * (10.0 * t).exp() * (2.0 * std::f64::consts::PI * 50.0 * t).sin()
+            })
+            .collect();
+        let (rate, hz) = early_saturation(&v, fs, 10.0).unwrap();
+        assert!((rate - 10.0).abs() < 0.5, "rate {rate}");
+        assert!((hz - 50.0).abs() <= 2.5, "frequency {hz}");
+        // A pilot that stays below the limit (here 0.03 V of 20 Hz) is not flagged.
+        let calm: Vec<f64> = (0..40000).map(|i| 0.03 * (0.025 * i as f64).sin()).collect();
+        assert_eq!(early_saturation(&calm, fs, 10.0), None);
+    }
 }

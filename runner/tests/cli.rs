@@ -518,6 +518,20 @@ fn the_pilot_refuses_a_high_mode_that_load_cell_destabilises() {
     assert!(line.contains("compensator load_cell"), "{line}");
     let hz: f64 = line.split(" at ").nth(2).and_then(|s| s.split(' ').next()).unwrap().parse().unwrap();
     assert!((40.0..60.0).contains(&hz), "{line}");
+    // Under dob_corrected the same storey grows so fast (measured 15.9 1/s at
+    // 52.5 Hz) that the valve saturates in the pilot's ramp-in, before the
+    // growth fit's window; the pilot refuses it on reaching the valve limit.
+    let fast = run(&["--set", "controller.compensator=dob_corrected", "--duration", "8"]);
+    let err = String::from_utf8_lossy(&fast.stderr);
+    assert!(!fast.status.success(), "{err}");
+    let line = err.lines().find(|l| l.contains("reaches the valve limit 10 V")).unwrap_or_else(|| panic!("{err}"));
+    assert!(line.contains("compensator dob_corrected"), "{line}");
+    let (rate, hz): (f64, f64) = {
+        let mut w = line.split(" at ").skip(1).map(|s| s.split(' ').next().unwrap().parse::<f64>().unwrap());
+        (w.next().unwrap(), w.next().unwrap())
+    };
+    // Far above the 0.2 1/s limit, and at the storey's mode (50 Hz, shifted by the table).
+    assert!(rate > 5.0 && (40.0..60.0).contains(&hz), "{line}");
     let off = run(&["--set", "controller.dob_enabled=false", "--duration", "8"]);
     let err = String::from_utf8_lossy(&off.stderr);
     assert!(off.status.success() && err.contains("no growing oscillation"), "{err}");

@@ -358,13 +358,16 @@ fn compensator_subset(dir: &Path, keep: &[&str]) -> PathBuf {
 }
 
 #[test]
-fn load_cell_keeps_stiff_specimens_within_half_a_db_of_the_bare_table() {
-    // The target of docs/compensators.md on the nominal plant, Gauss–Seidel,
+fn force_compensators_keep_stiff_specimens_near_the_bare_table() {
+    // The targets of docs/compensators.md on the nominal plant, Gauss–Seidel,
     // the full 40 s test (the metric's Welch bins need it): the three hardest
     // specimens (the interaction grows with frequency) stay within 0.5 dB of the
     // bare table under load_cell. Measured: +0.03, +0.07, −0.19 dB (seed 2005),
     // so a regression of the filter or its wiring by a few percent shows. The
     // paper's DOB on the same specimens is > 5 dB off, so the check can fail.
+    // dob_corrected: the 0.5 dB up to 14.3 Hz and 1.5 dB at 20 Hz.
+    // Measured +0.04, −0.11, −0.24 dB; its former Q, B(150 Hz; 8, 3), gave
+    // −1.94 dB at 20 Hz and would fail.
     let dir = tmp("load-cell");
     let file = compensator_subset(&dir, &["bare", "13.2Hz", "14.3Hz", "20Hz"]);
     let worst = |comp: &str| {
@@ -392,6 +395,12 @@ fn load_cell_keeps_stiff_specimens_within_half_a_db_of_the_bare_table() {
     assert_eq!(lc.len(), 3);
     for (name, db) in &lc {
         assert!(db.abs() <= 0.5, "load_cell, {name}: {db:+.2} dB vs the bare table (target 0.5)");
+    }
+    let corrected = worst("dob_corrected");
+    assert_eq!(corrected.len(), 3);
+    for (name, db) in &corrected {
+        let target = if name == "20Hz" { 1.5 } else { 0.5 };
+        assert!(db.abs() <= target, "dob_corrected, {name}: {db:+.2} dB vs the bare table (target {target})");
     }
     let dob = worst("dob");
     assert!(dob.iter().all(|(_, db)| db.abs() > 5.0), "the paper's DOB: {dob:?}");
@@ -509,6 +518,20 @@ fn the_pilot_refuses_a_high_mode_that_load_cell_destabilises() {
     assert!(line.contains("compensator load_cell"), "{line}");
     let hz: f64 = line.split(" at ").nth(2).and_then(|s| s.split(' ').next()).unwrap().parse().unwrap();
     assert!((40.0..60.0).contains(&hz), "{line}");
+    // Under dob_corrected the same storey grows so fast (measured 15.9 1/s at
+    // 52.5 Hz) that the valve saturates in the pilot's ramp-in, before the
+    // growth fit's window; the pilot refuses it on reaching the valve limit.
+    let fast = run(&["--set", "controller.compensator=dob_corrected", "--duration", "8"]);
+    let err = String::from_utf8_lossy(&fast.stderr);
+    assert!(!fast.status.success(), "{err}");
+    let line = err.lines().find(|l| l.contains("reaches the valve limit 10 V")).unwrap_or_else(|| panic!("{err}"));
+    assert!(line.contains("compensator dob_corrected"), "{line}");
+    let (rate, hz): (f64, f64) = {
+        let mut w = line.split(" at ").skip(1).map(|s| s.split(' ').next().unwrap().parse::<f64>().unwrap());
+        (w.next().unwrap(), w.next().unwrap())
+    };
+    // Far above the 0.2 1/s limit, and at the storey's mode (50 Hz, shifted by the table).
+    assert!(rate > 5.0 && (40.0..60.0).contains(&hz), "{line}");
     let off = run(&["--set", "controller.dob_enabled=false", "--duration", "8"]);
     let err = String::from_utf8_lossy(&off.stderr);
     assert!(off.status.success() && err.contains("no growing oscillation"), "{err}");

@@ -7,21 +7,28 @@
 /// fmi2_shell::export_fmu!(MyModel);
 /// ```
 ///
-/// It also exports `fmi2shell_model_description_xml`, the modelDescription.xml
-/// the packaging step writes into the archive, so the XML always comes from the
+/// It also holds the model's GUID and XML (through [`crate::impl_exported!`]) and
+/// exports `fmi2shell_model_description_xml`, the modelDescription.xml the
+/// packaging step writes into the archive, so the XML always comes from the
 /// binary shipped.
+///
+/// Each function forwards to [`crate::api`], which checks every pointer for NULL
+/// before use; the SAFETY comment of each forward names what the master must
+/// pass for the call to be sound (FMI 2.0 §2.1, the calling rules of the call).
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
+        $crate::impl_exported!($model);
+
         const _: () = {
             use $crate::api;
-            use $crate::ffi::*;
+            use $crate::fmi_raw::fmi2::*;
             use $crate::states::Call;
             type M = $model;
 
             #[no_mangle]
             pub extern "C" fn fmi2shell_model_description_xml() -> *const ::std::ffi::c_char {
-                api::model_description_xml::<M>()
+                api::model_description_xml::<M>().as_ptr()
             }
 
             #[no_mangle]
@@ -35,7 +42,7 @@ macro_rules! export_fmu {
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2SetDebugLogging.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetDebugLogging(
                 c: fmi2Component,
@@ -43,12 +50,13 @@ macro_rules! export_fmu {
                 n: usize,
                 categories: *const fmi2String,
             ) -> fmi2Status {
-                // SAFETY: pointers come from the master under the FMI contract; the shell checks null.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `categories` is null or holds `n` strings
+                // (fmi2SetDebugLogging's contract).
                 unsafe { api::set_debug_logging::<M>(c, logging_on, n, categories) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2Instantiate.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Instantiate(
                 instance_name: fmi2String,
@@ -59,7 +67,8 @@ macro_rules! export_fmu {
                 visible: fmi2Boolean,
                 logging_on: fmi2Boolean,
             ) -> fmi2Component {
-                // SAFETY: as above.
+                // SAFETY: the strings are null or NUL-terminated and `callbacks` is null or a struct whose functions
+                // outlive the instance (fmi2Instantiate's contract).
                 unsafe {
                     api::instantiate::<M>(
                         instance_name,
@@ -74,15 +83,16 @@ macro_rules! export_fmu {
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2FreeInstance.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate, not used after this call
+                // (fmi2FreeInstance's contract).
                 unsafe { api::free_instance::<M>(c) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2SetupExperiment.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetupExperiment(
                 c: fmi2Component,
@@ -92,7 +102,7 @@ macro_rules! export_fmu {
                 stop_time_defined: fmi2Boolean,
                 stop_time: fmi2Real,
             ) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; the rest are plain values.
                 unsafe {
                     api::setup_experiment::<M>(
                         c,
@@ -106,179 +116,84 @@ macro_rules! export_fmu {
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2EnterInitializationMode.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate, its only argument.
                 unsafe { api::simple::<M>(c, Call::EnterInitializationMode) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2ExitInitializationMode.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate, its only argument.
                 unsafe { api::simple::<M>(c, Call::ExitInitializationMode) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2Terminate.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate, its only argument.
                 unsafe { api::simple::<M>(c, Call::Terminate) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2Reset.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate, its only argument.
                 unsafe { api::simple::<M>(c, Call::Reset) }
             }
 
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *mut fmi2Real,
-            ) -> fmi2Status {
-                // SAFETY: as above.
-                unsafe { api::get_real::<M>(c, vr, nvr, value) }
-            }
+            $crate::export_get_set!(M, fmi2GetReal, fmi2SetReal, Real, fmi2Real);
+            $crate::export_get_set!(M, fmi2GetInteger, fmi2SetInteger, Integer, fmi2Integer);
+            $crate::export_get_set!(M, fmi2GetBoolean, fmi2SetBoolean, Boolean, fmi2Boolean);
+            $crate::export_get_set!(M, fmi2GetString, fmi2SetString, Str, fmi2String);
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *mut fmi2Integer,
-            ) -> fmi2Status {
-                // SAFETY: as above.
-                unsafe { api::get_integer::<M>(c, vr, nvr, value) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                // SAFETY: as above.
-                unsafe { api::get_boolean::<M>(c, vr, nvr, value) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *mut fmi2String,
-            ) -> fmi2Status {
-                // SAFETY: as above.
-                unsafe { api::get_string::<M>(c, vr, nvr, value) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *const fmi2Real,
-            ) -> fmi2Status {
-                // SAFETY: as above.
-                unsafe { api::set_real::<M>(c, vr, nvr, value) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *const fmi2Integer,
-            ) -> fmi2Status {
-                // SAFETY: as above.
-                unsafe { api::set_integer::<M>(c, vr, nvr, value) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *const fmi2Boolean,
-            ) -> fmi2Status {
-                // SAFETY: as above.
-                unsafe { api::set_boolean::<M>(c, vr, nvr, value) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                nvr: usize,
-                value: *const fmi2String,
-            ) -> fmi2Status {
-                // SAFETY: as above.
-                unsafe { api::set_string::<M>(c, vr, nvr, value) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2GetFMUstate.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `state` is null or points to a readable,
+                // writable fmi2FMUstate (fmi2GetFMUstate's contract).
                 unsafe { api::get_fmu_state::<M>(c, state) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2SetFMUstate.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `state` is only dereferenced once the
+                // shell's registry knows it.
                 unsafe { api::set_fmu_state::<M>(c, state) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2FreeFMUstate.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `state` is null or points to a readable,
+                // writable fmi2FMUstate (fmi2FreeFMUstate's contract).
                 unsafe { api::free_fmu_state::<M>(c, state) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2SerializedFMUstateSize.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
                 c: fmi2Component,
                 state: fmi2FMUstate,
                 size: *mut usize,
             ) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `size` is null or writable; `state` is
+                // checked against the registry.
                 unsafe { api::serialized_fmu_state_size::<M>(c, state, size) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2SerializeFMUstate.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SerializeFMUstate(
                 c: fmi2Component,
@@ -286,12 +201,13 @@ macro_rules! export_fmu {
                 bytes: *mut fmi2Byte,
                 size: usize,
             ) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `bytes` is null or holds `size` writable
+                // bytes (fmi2SerializeFMUstate's contract).
                 unsafe { api::serialize_fmu_state::<M>(c, state, bytes, size) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2DeSerializeFMUstate.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
                 c: fmi2Component,
@@ -299,12 +215,13 @@ macro_rules! export_fmu {
                 size: usize,
                 state: *mut fmi2FMUstate,
             ) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `bytes` is null or holds `size` readable
+                // bytes and `state` is null or a readable, writable fmi2FMUstate (fmi2DeSerializeFMUstate's contract).
                 unsafe { api::deserialize_fmu_state::<M>(c, bytes, size, state) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2GetDirectionalDerivative.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
                 c: fmi2Component,
@@ -315,14 +232,15 @@ macro_rules! export_fmu {
                 _dv_known: *const fmi2Real,
                 _dv_unknown: *mut fmi2Real,
             ) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; the arrays are never read (the call is
+                // refused).
                 unsafe {
                     api::unsupported::<M>(c, Call::GetDirectionalDerivative, "providesDirectionalDerivative=\"false\"")
                 }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2SetRealInputDerivatives.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
                 c: fmi2Component,
@@ -331,12 +249,13 @@ macro_rules! export_fmu {
                 _order: *const fmi2Integer,
                 _value: *const fmi2Real,
             ) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; the arrays are never read (the call is
+                // refused).
                 unsafe { api::unsupported::<M>(c, Call::SetRealInputDerivatives, "canInterpolateInputs=\"false\"") }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2GetRealOutputDerivatives.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
                 c: fmi2Component,
@@ -345,12 +264,13 @@ macro_rules! export_fmu {
                 _order: *const fmi2Integer,
                 _value: *mut fmi2Real,
             ) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; the arrays are never written (the call is
+                // refused).
                 unsafe { api::unsupported::<M>(c, Call::GetRealOutputDerivatives, "maxOutputDerivativeOrder=\"0\"") }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2DoStep.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2DoStep(
                 c: fmi2Component,
@@ -358,79 +278,122 @@ macro_rules! export_fmu {
                 communication_step_size: fmi2Real,
                 no_set_fmu_state_prior: fmi2Boolean,
             ) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; the rest are plain values.
                 unsafe {
                     api::do_step::<M>(c, current_communication_point, communication_step_size, no_set_fmu_state_prior)
                 }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2CancelStep.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate, its only argument.
                 unsafe { api::simple::<M>(c, Call::CancelStep) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2GetStatus.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetStatus(
                 c: fmi2Component,
                 kind: fmi2StatusKind,
                 value: *mut fmi2Status,
             ) -> fmi2Status {
-                // SAFETY: as above.
-                unsafe { api::get_status::<M>(c, kind, value) }
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `value` is null or writable
+                // (fmi2GetStatus's contract).
+                unsafe { api::get_status_of::<M, _>(c, Call::GetStatus, kind, value, api::do_step_status) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2GetRealStatus.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetRealStatus(
                 c: fmi2Component,
                 kind: fmi2StatusKind,
                 value: *mut fmi2Real,
             ) -> fmi2Status {
-                // SAFETY: as above.
-                unsafe { api::get_real_status::<M>(c, kind, value) }
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `value` is null or writable
+                // (fmi2GetRealStatus's contract).
+                unsafe { api::get_status_of::<M, _>(c, Call::GetRealStatus, kind, value, api::last_successful_time) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2GetIntegerStatus.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetIntegerStatus(
                 c: fmi2Component,
                 _kind: fmi2StatusKind,
                 _value: *mut fmi2Integer,
             ) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `value` is never written (no integer status
+                // exists).
                 unsafe { api::no_status::<M>(c, Call::GetIntegerStatus) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2GetBooleanStatus.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetBooleanStatus(
                 c: fmi2Component,
                 kind: fmi2StatusKind,
                 value: *mut fmi2Boolean,
             ) -> fmi2Status {
-                // SAFETY: as above.
-                unsafe { api::get_boolean_status::<M>(c, kind, value) }
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `value` is null or writable
+                // (fmi2GetBooleanStatus's contract).
+                unsafe { api::get_status_of::<M, _>(c, Call::GetBooleanStatus, kind, value, api::terminated) }
             }
 
             /// # Safety
-            /// The master follows the FMI 2.0 calling rules.
+            /// The master follows the FMI 2.0 calling rules of fmi2GetStringStatus.
             #[no_mangle]
             pub unsafe extern "C" fn fmi2GetStringStatus(
                 c: fmi2Component,
                 _kind: fmi2StatusKind,
                 _value: *mut fmi2String,
             ) -> fmi2Status {
-                // SAFETY: as above.
+                // SAFETY: `c` is null or an instance from fmi2Instantiate; `value` is never written (no string status
+                // exists).
                 unsafe { api::no_status::<M>(c, Call::GetStringStatus) }
             }
         };
+    };
+}
+
+/// fmi2Get<Type> and fmi2Set<Type> of one base type, for [`export_fmu!`]: both
+/// forward to the generic [`crate::api::get`] / [`crate::api::set`].
+#[doc(hidden)]
+#[macro_export]
+macro_rules! export_get_set {
+    ($model:ty, $get:ident, $set:ident, $base:ident, $c:ty) => {
+        /// # Safety
+        /// The master follows the FMI 2.0 calling rules of fmi2Get<Type>.
+        #[no_mangle]
+        pub unsafe extern "C" fn $get(
+            c: $crate::fmi_raw::fmi2::fmi2Component,
+            vr: *const $crate::fmi_raw::fmi2::fmi2ValueReference,
+            nvr: usize,
+            value: *mut $c,
+        ) -> $crate::fmi_raw::fmi2::fmi2Status {
+            // SAFETY: `c` is null or an instance from fmi2Instantiate; `vr` is null or
+            // holds `nvr` value references and `value` is null or holds `nvr` writable
+            // elements of this type, as fmi2Get<Type>'s contract requires.
+            unsafe { $crate::api::get::<$model, $crate::api::$base>(c, vr, nvr, value) }
+        }
+
+        /// # Safety
+        /// The master follows the FMI 2.0 calling rules of fmi2Set<Type>.
+        #[no_mangle]
+        pub unsafe extern "C" fn $set(
+            c: $crate::fmi_raw::fmi2::fmi2Component,
+            vr: *const $crate::fmi_raw::fmi2::fmi2ValueReference,
+            nvr: usize,
+            value: *const $c,
+        ) -> $crate::fmi_raw::fmi2::fmi2Status {
+            // SAFETY: `c` is null or an instance from fmi2Instantiate; `vr` and `value`
+            // are null or hold `nvr` elements (each string null or NUL-terminated), as
+            // fmi2Set<Type>'s contract requires.
+            unsafe { $crate::api::set::<$model, $crate::api::$base>(c, vr, nvr, value) }
+        }
     };
 }

@@ -4,10 +4,10 @@
 //! methods here. A method returns `Err(message)` for fmi2Error; the entry point
 //! logs the message and moves the instance to the Error state.
 
-use crate::ffi::fmi2Status;
 use crate::logging::{CallLog, Logger};
 use crate::model::{Model, StepTime, Values};
 use crate::states::{Call, State};
+use fmi_raw::fmi2::fmi2Status;
 use model_description::{BaseType, Causality, Initial, Kind, Variability, Variable};
 use serde::{Deserialize, Serialize};
 use std::ffi::CString;

@@ -1,6 +1,6 @@
 //! Messages to the master's logger, filtered by the FMI log categories.
 
-use crate::ffi::{fmi2CallbackFunctions, fmi2Status};
+use fmi_raw::fmi2::{fmi2CallbackFunctions, fmi2Status};
 use model_description::LOG_CATEGORIES;
 use std::ffi::CString;
 

@@ -12,9 +12,9 @@
 //!   that the harness runs in parallel apart.
 
 use crate::api;
-use crate::ffi::*;
-use crate::model::Model;
+use crate::api::Exported;
 use crate::states::Call;
+use fmi_raw::fmi2::*;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::ffi::{c_char, CStr, CString};
@@ -82,11 +82,11 @@ unsafe extern "C" fn record(
 ) {
     // SAFETY: the shell passes NUL-terminated strings that live during the call.
     let s = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
-    MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).push((s(name), status as i32, s(message)));
+    MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).push((s(name), status.0, s(message)));
 }
 
 /// One instance of `M`, driven in process. Calls return the fmi2Status.
-pub struct Driver<M: Model> {
+pub struct Driver<M: Exported> {
     c: fmi2Component,
     name: String,
     _model: PhantomData<M>,
@@ -114,7 +114,7 @@ static CALLBACKS: Callbacks = Callbacks(fmi2CallbackFunctions {
     componentEnvironment: std::ptr::null_mut(),
 });
 
-impl<M: Model> Driver<M> {
+impl<M: Exported> Driver<M> {
     /// fmi2Instantiate for co-simulation with the right GUID; panics if refused.
     pub fn new(name: &str, logging_on: bool) -> Self {
         let n = CString::new(name).expect("no NUL in the name");
@@ -155,25 +155,25 @@ impl<M: Model> Driver<M> {
     pub fn set_real(&self, vr: &[u32], x: &[f64]) -> fmi2Status {
         assert_eq!(vr.len(), x.len());
         // SAFETY: both slices have vr.len() elements.
-        unsafe { api::set_real::<M>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+        unsafe { api::set::<M, api::Real>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
     }
 
     pub fn get_real(&self, vr: &[u32], out: &mut [f64]) -> fmi2Status {
         assert_eq!(vr.len(), out.len());
         // SAFETY: both slices have vr.len() elements.
-        unsafe { api::get_real::<M>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+        unsafe { api::get::<M, api::Real>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
     }
 
     pub fn set_integer(&self, vr: &[u32], x: &[i32]) -> fmi2Status {
         assert_eq!(vr.len(), x.len());
         // SAFETY: both slices have vr.len() elements.
-        unsafe { api::set_integer::<M>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+        unsafe { api::set::<M, api::Integer>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
     }
 
     pub fn get_integer(&self, vr: &[u32], out: &mut [i32]) -> fmi2Status {
         assert_eq!(vr.len(), out.len());
         // SAFETY: both slices have vr.len() elements.
-        unsafe { api::get_integer::<M>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+        unsafe { api::get::<M, api::Integer>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
     }
 
     pub fn set_boolean(&self, vr: &[u32], x: &[bool]) -> fmi2Status {
@@ -186,13 +186,13 @@ impl<M: Model> Driver<M> {
     pub fn set_boolean_raw(&self, vr: &[u32], x: &[fmi2Boolean]) -> fmi2Status {
         assert_eq!(vr.len(), x.len());
         // SAFETY: both slices have vr.len() elements.
-        unsafe { api::set_boolean::<M>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+        unsafe { api::set::<M, api::Boolean>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
     }
 
     pub fn get_boolean(&self, vr: &[u32], out: &mut [fmi2Boolean]) -> fmi2Status {
         assert_eq!(vr.len(), out.len());
         // SAFETY: both slices have vr.len() elements.
-        unsafe { api::get_boolean::<M>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+        unsafe { api::get::<M, api::Boolean>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
     }
 
     pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
@@ -201,7 +201,7 @@ impl<M: Model> Driver<M> {
     }
 }
 
-impl<M: Model> Drop for Driver<M> {
+impl<M: Exported> Drop for Driver<M> {
     fn drop(&mut self) {
         // SAFETY: the instance is live and freed once, here.
         unsafe { api::free_instance::<M>(self.c) }

@@ -3,7 +3,7 @@
 mod common;
 use common::*;
 use fmi2_shell::api;
-use fmi2_shell::ffi::*;
+use fmi2_shell::fmi_raw::fmi2::*;
 use fmi2_shell::states::{Call, State};
 use std::ffi::CString;
 
@@ -147,7 +147,7 @@ fn non_finite_and_out_of_range_values_are_refused_and_change_nothing() {
     let k = Inst::new("enum");
     let vr = MODE;
     // SAFETY: one element each.
-    let s = unsafe { api::set_integer::<Lag>(k.c, &vr, 1, &7) };
+    let s = unsafe { api::set::<Lag, api::Integer>(k.c, &vr, 1, &7) };
     assert_eq!(s, fmi2Status::fmi2Error);
     assert!(k.last().contains("mode = 7 is not an item of enumeration Mode (1=a, 2=b)"), "{}", k.last());
 }
@@ -158,8 +158,8 @@ fn null_arrays_are_fine_with_zero_length_and_refused_otherwise() {
     i.init(None);
     // SAFETY: NULL arrays, as the cases say.
     unsafe {
-        assert_eq!(api::get_real::<Lag>(i.c, std::ptr::null(), 0, std::ptr::null_mut()), fmi2Status::fmi2OK);
-        assert_eq!(api::get_real::<Lag>(i.c, std::ptr::null(), 2, std::ptr::null_mut()), fmi2Status::fmi2Error);
+        assert_eq!(api::get::<Lag, api::Real>(i.c, std::ptr::null(), 0, std::ptr::null_mut()), fmi2Status::fmi2OK);
+        assert_eq!(api::get::<Lag, api::Real>(i.c, std::ptr::null(), 2, std::ptr::null_mut()), fmi2Status::fmi2Error);
     }
     assert!(i.last().contains("vr is NULL but nvr = 2"), "{}", i.last());
 }

@@ -4,7 +4,7 @@
 //! the generic entry points the exported fmi2* symbols call, with a counting
 //! allocator.
 
-use fmi2_shell::ffi::fmi2Status;
+use fmi2_shell::fmi_raw::fmi2::fmi2Status;
 use fmi2_shell::states::Call;
 use fmi2_shell::testing::{allocations_in, CountingAllocator, Driver};
 use fmu_controller::variables::*;

@@ -2,7 +2,7 @@
 //! for every specimen model. The plant is driven in process through the generic
 //! entry points the exported fmi2* symbols call, with a counting allocator.
 
-use fmi2_shell::ffi::fmi2Status;
+use fmi2_shell::fmi_raw::fmi2::fmi2Status;
 use fmi2_shell::states::Call;
 use fmi2_shell::testing::{allocations_in, CountingAllocator, Driver};
 use fmu_plant::variables::*;

@@ -3,7 +3,7 @@
 
 #![allow(dead_code)]
 
-use fmi2_shell::ffi::*;
+use fmi2_shell::fmi_raw::fmi2::*;
 use fmi2_shell::model_description::{
     Causality::*, DefaultExperiment, EnumItem, EnumType, Initial, Kind, ModelInfo, Variability::*, Variable,
 };
@@ -150,6 +150,8 @@ pub static INFO: ModelInfo = ModelInfo {
     variables: VARS,
 };
 
+fmi2_shell::impl_exported!(Lag);
+
 impl Model for Lag {
     fn info() -> &'static ModelInfo {
         &INFO
@@ -198,7 +200,7 @@ unsafe extern "C" fn logger(
 ) {
     // SAFETY: the shell passes NUL-terminated strings that live during the call.
     let s = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
-    MESSAGES.lock().unwrap().push((s(name), status as i32, s(category), s(msg)));
+    MESSAGES.lock().unwrap().push((s(name), status.0, s(category), s(msg)));
 }
 
 pub fn callbacks() -> fmi2CallbackFunctions {
@@ -261,12 +263,12 @@ impl Inst {
     }
     pub fn set_real(&self, vr: u32, x: f64) -> fmi2Status {
         // SAFETY: one element each.
-        unsafe { api::set_real::<Lag>(self.c, &vr, 1, &x) }
+        unsafe { api::set::<Lag, api::Real>(self.c, &vr, 1, &x) }
     }
     pub fn get_real(&self, vr: u32) -> (fmi2Status, f64) {
         let mut x = f64::NAN;
         // SAFETY: one element each.
-        let s = unsafe { api::get_real::<Lag>(self.c, &vr, 1, &mut x) };
+        let s = unsafe { api::get::<Lag, api::Real>(self.c, &vr, 1, &mut x) };
         (s, x)
     }
     pub fn step(&self, t: f64, h: f64) -> fmi2Status {

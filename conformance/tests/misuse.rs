@@ -374,7 +374,7 @@ fn every_function_in_every_state() {
                 let mut i = reach(fmu, st, "state-table");
                 let n = i.message_count();
                 let (s, unsupported) = call(name, &mut i, &aux);
-                assert!((0..=5).contains(&s), "{what}: status {s} is not an fmi2Status");
+                assert!((0..=5).contains(&s.0), "{what}: status {s} is not an fmi2Status");
                 if !allowed(name, st) {
                     illegal += 1;
                     assert_error(&i, s, n, &what, &[name, "not allowed", state_word(st)]);

@@ -391,7 +391,7 @@ fn run_sequence(fmu: &'static Fmu, ops: &[Op]) -> Result<(), String> {
             Op::GetDirectionalDerivative => i.get_directional_derivative(&[], &[]),
         };
         statuses.push(s);
-        if !(0..=5).contains(&s) {
+        if !(0..=5).contains(&s.0) {
             return Err(format!("op {k} ({op:?}): status {s} is not an fmi2Status"));
         }
         if s == FATAL {

@@ -32,11 +32,15 @@ impl Captured {
     }
 }
 
-/// The `.fmu` of `model_identifier`, packaged first if it is missing.
+/// The `.fmu` of `model_identifier` in [`crate::fmu_dir`], packaged first if it
+/// is missing (one packaging run at a time in this process).
 pub fn fmu_path(model_identifier: &str) -> Result<PathBuf, String> {
-    let ws = crate::cargo::workspace()?;
-    let path = ws.target_dir.join("fmu").join(format!("{model_identifier}.fmu"));
+    static BUILD: Mutex<()> = Mutex::new(());
+    let _one_at_a_time = BUILD.lock().unwrap_or_else(|e| e.into_inner());
+    let path = crate::fmu_dir().join(format!("{model_identifier}.fmu"));
     if !path.exists() {
+        let ws = crate::cargo::workspace()?;
+        eprintln!("{} is missing; running cargo run --release -p packaging", path.display());
         let status = std::process::Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
             .args(["run", "--release", "-p", "packaging", "--manifest-path"])
             .arg(ws.root.join("Cargo.toml"))

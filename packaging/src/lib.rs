@@ -2,7 +2,7 @@
 //!
 //! The call chain, as run by `cargo run --release -p packaging`:
 //! [`cargo::build_release`] builds the libraries listed in [`fmus::FMUS`];
-//! [`library::FmuLibrary`] loads each and checks it (symbols, the XML it exports,
+//! [`library::FmuLibrary`] loads each through the `fmi-raw` importer and checks it (symbols, the XML it exports,
 //! a probe of every value reference); [`html::index_html`] writes its
 //! documentation page; [`archive::zip_bytes`] zips it all, reproducibly.
 //! [`package`] does this for one FMU.
@@ -15,7 +15,27 @@ pub mod import;
 pub mod library;
 
 use fmus::FmuCrate;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// The workspace root (packaging/ sits directly in it).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+/// Cargo's target directory: `$CARGO_TARGET_DIR` when set and not empty, else
+/// `<workspace>/target`.
+pub fn target_dir() -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(t) if !t.is_empty() => PathBuf::from(t),
+        _ => workspace_root().join("target"),
+    }
+}
+
+/// Where the packaged FMUs are, `<target>/fmu`: [`package`] writes them there,
+/// and the runner, the benchmarks and the conformance suite load them from there.
+pub fn fmu_dir() -> PathBuf {
+    target_dir().join("fmu")
+}
 
 /// What [`package`] produced, for the summary.
 #[derive(Debug, Clone)]
@@ -60,10 +80,6 @@ pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate) -> Result<Packaged, Vec<St
     let one = |e: String| vec![e];
     let lib_path = cargo::library_path(ws, fmu);
     let lib = library::FmuLibrary::load(&lib_path).map_err(one)?;
-    let missing = lib.missing_functions();
-    if !missing.is_empty() {
-        return Err(vec![format!("{} does not export {}", lib_path.display(), missing.join(", "))]);
-    }
     let xml = lib.model_description_xml().map_err(one)?;
     let md = check_xml(&xml, fmu.model_identifier)?;
     eprintln!("packaging: {}: probing every value reference", fmu.model_identifier);
@@ -79,7 +95,7 @@ pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate) -> Result<Packaged, Vec<St
     let so = std::fs::read(&lib_path).map_err(|e| one(format!("{}: {e}", lib_path.display())))?;
     let zip = archive::zip_bytes(&archive::fmu_entries(fmu.model_identifier, &xml, so, &html)).map_err(one)?;
 
-    let dir = ws.target_dir.join("fmu");
+    let dir = fmu_dir();
     std::fs::create_dir_all(&dir).map_err(|e| one(format!("{}: {e}", dir.display())))?;
     let path = dir.join(format!("{}.fmu", fmu.model_identifier));
     std::fs::write(&path, &zip).map_err(|e| one(format!("{}: {e}", path.display())))?;

@@ -5,145 +5,77 @@
 //! shipped (the exported symbols, the XML it carries, and that every value
 //! reference answers).
 
+use fmi_raw::fmi2::{
+    fmi2CallbackFunctions, fmi2CoSimulation, fmi2Component, fmi2ComponentEnvironment, fmi2Status, fmi2String,
+    Functions, Library,
+};
 use model_description::xml::{ParsedDescription, ScalarVariable};
 use std::ffi::{c_char, c_void, CStr, CString};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// Every function an FMI 2.0 co-simulation FMU must export (FMI 2.0 §2.1, §4.2),
-/// including the ones it may implement as "not supported".
-pub const REQUIRED_FUNCTIONS: &[&str] = &[
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
+/// including the ones it may implement as "not supported": the importer's table.
+pub const REQUIRED_FUNCTIONS: &[&str] = fmi_raw::fmi2::FUNCTION_NAMES;
 
 /// The project's own export: `const char *fmi2shell_model_description_xml(void)`,
 /// the complete modelDescription.xml, NUL-terminated and static.
 pub const XML_SYMBOL: &str = "fmi2shell_model_description_xml";
 
-type Component = *mut c_void;
-type Status = i32;
-const OK: Status = 0;
-const CO_SIMULATION: i32 = 1;
-
-/// `fmi2CallbackLogger`: printf-style, hence variadic.
-type Logger = unsafe extern "C" fn(*mut c_void, *const c_char, Status, *const c_char, *const c_char, ...);
-
-/// `fmi2CallbackFunctions`, laid out as in fmi2FunctionTypes.h.
-#[repr(C)]
-struct CallbackFunctions {
-    logger: Option<Logger>,
-    allocate_memory: Option<unsafe extern "C" fn(usize, usize) -> *mut c_void>,
-    free_memory: Option<unsafe extern "C" fn(*mut c_void)>,
-    step_finished: Option<unsafe extern "C" fn(*mut c_void, Status)>,
-    component_environment: *mut c_void,
-}
+const OK: fmi2Status = fmi2Status::fmi2OK;
 
 extern "C" {
     /// In `logger.c`: formats the message and prints it to stderr.
     fn packaging_logger(
-        env: *mut c_void,
-        instance: *const c_char,
-        status: Status,
-        category: *const c_char,
-        message: *const c_char,
+        env: fmi2ComponentEnvironment,
+        instance: fmi2String,
+        status: fmi2Status,
+        category: fmi2String,
+        message: fmi2String,
         ...
     );
     /// In `logger.c`: prints nothing, counts the messages in the `i32` at `env`.
     fn packaging_logger_count(
-        env: *mut c_void,
-        instance: *const c_char,
-        status: Status,
-        category: *const c_char,
-        message: *const c_char,
+        env: fmi2ComponentEnvironment,
+        instance: fmi2String,
+        status: fmi2Status,
+        category: fmi2String,
+        message: fmi2String,
         ...
     );
     fn calloc(n: usize, size: usize) -> *mut c_void;
     fn free(p: *mut c_void);
 }
 
-/// A loaded FMU shared library.
+/// A loaded FMU shared library, every FMI 2.0 function resolved.
 pub struct FmuLibrary {
-    lib: libloading::Library,
-    path: PathBuf,
+    lib: Library,
 }
 
 impl FmuLibrary {
-    /// Loads the library at `path`.
+    /// Loads the library at `path`; an error names the file, or every required
+    /// FMI function it does not export.
     pub fn load(path: &Path) -> Result<Self, String> {
-        // SAFETY: loading runs the library's initialisers. These are our own FMU
-        // crates, built from this workspace moments ago; they have none beyond
-        // what the Rust runtime sets up.
-        let lib =
-            unsafe { libloading::Library::new(path) }.map_err(|e| format!("cannot load {}: {e}", path.display()))?;
-        Ok(FmuLibrary { lib, path: path.to_owned() })
-    }
-
-    /// The required FMI functions the library does not export.
-    pub fn missing_functions(&self) -> Vec<&'static str> {
-        REQUIRED_FUNCTIONS.iter().copied().filter(|n| self.raw(n).is_none()).collect()
-    }
-
-    /// The address of exported symbol `name`, if there is one.
-    fn raw(&self, name: &str) -> Option<*const c_void> {
-        let c = CString::new(name).ok()?;
-        // SAFETY: the symbol is only looked up, and typed as an opaque pointer.
-        unsafe { self.lib.get::<*const c_void>(c.as_bytes_with_nul()) }.ok().map(|s| *s)
+        // SAFETY: loading runs the library's initialisers, and its fmi2 symbols are
+        // taken to have the standard's signatures. These are our own FMU crates,
+        // built from this workspace moments ago through the shell's export macro.
+        let lib = unsafe { Library::load(path) }.map_err(|e| e.to_string())?;
+        Ok(FmuLibrary { lib })
     }
 
     /// The modelDescription.xml the library carries ([`XML_SYMBOL`]).
     pub fn model_description_xml(&self) -> Result<String, String> {
-        let f = self.function::<unsafe extern "C" fn() -> *const c_char>(XML_SYMBOL)?;
-        // SAFETY: the symbol has this signature by the shell's contract, returning a
-        // static NUL-terminated string or null.
+        let path = self.lib.path().display();
+        // SAFETY: the shell exports this symbol with this signature; the pointer is
+        // called here, while `self.lib` is loaded.
+        let f = unsafe { self.lib.symbol::<unsafe extern "C" fn() -> *const c_char>(XML_SYMBOL) }?;
+        // SAFETY: takes nothing; returns a static NUL-terminated string or null.
         let p = unsafe { f() };
         if p.is_null() {
-            return Err(format!("{}: {XML_SYMBOL}() returned NULL", self.path.display()));
+            return Err(format!("{path}: {XML_SYMBOL}() returned NULL"));
         }
         // SAFETY: non-null, NUL-terminated and static (it lives as long as the library).
         let s = unsafe { CStr::from_ptr(p) };
-        s.to_str().map(str::to_owned).map_err(|e| format!("{}: the XML is not UTF-8: {e}", self.path.display()))
-    }
-
-    /// The exported function `name`, typed `F`. The caller states the type.
-    fn function<F: Copy>(&self, name: &str) -> Result<F, String> {
-        let c = CString::new(name).map_err(|e| e.to_string())?;
-        // SAFETY: F is the C signature FMI 2.0 (or the shell) gives this symbol; the
-        // pointer is used only while `self.lib` is loaded (the borrow of self).
-        unsafe { self.lib.get::<F>(c.as_bytes_with_nul()) }
-            .map(|s| *s)
-            .map_err(|e| format!("{}: no symbol {name}: {e}", self.path.display()))
+        s.to_str().map(str::to_owned).map_err(|e| format!("{path}: the XML is not UTF-8: {e}"))
     }
 
     /// Runs one instance as a master would: instantiate (and check that a wrong GUID
@@ -155,60 +87,13 @@ impl FmuLibrary {
     ///
     /// Returns the number of values read, or every problem found.
     pub fn probe(&self, md: &ParsedDescription) -> Result<usize, Vec<String>> {
-        let api = Api::load(self).map_err(|e| vec![e])?;
-        let mut p = Probe { api: &api, problems: Vec::new(), reads: 0 };
+        let mut p = Probe { api: &self.lib.f, problems: Vec::new(), reads: 0 };
         p.run(md);
         if p.problems.is_empty() {
             Ok(p.reads)
         } else {
             Err(p.problems)
         }
-    }
-}
-
-/// The FMI functions the probe calls.
-struct Api {
-    get_types_platform: unsafe extern "C" fn() -> *const c_char,
-    get_version: unsafe extern "C" fn() -> *const c_char,
-    instantiate: unsafe extern "C" fn(
-        *const c_char,
-        i32,
-        *const c_char,
-        *const c_char,
-        *const CallbackFunctions,
-        i32,
-        i32,
-    ) -> Component,
-    free_instance: unsafe extern "C" fn(Component),
-    setup_experiment: unsafe extern "C" fn(Component, i32, f64, f64, i32, f64) -> Status,
-    enter_initialization_mode: unsafe extern "C" fn(Component) -> Status,
-    exit_initialization_mode: unsafe extern "C" fn(Component) -> Status,
-    terminate: unsafe extern "C" fn(Component) -> Status,
-    get_real: unsafe extern "C" fn(Component, *const u32, usize, *mut f64) -> Status,
-    get_integer: unsafe extern "C" fn(Component, *const u32, usize, *mut i32) -> Status,
-    get_boolean: unsafe extern "C" fn(Component, *const u32, usize, *mut i32) -> Status,
-    get_string: unsafe extern "C" fn(Component, *const u32, usize, *mut *const c_char) -> Status,
-    do_step: unsafe extern "C" fn(Component, f64, f64, i32) -> Status,
-}
-
-impl Api {
-    /// Signatures from fmi2FunctionTypes.h (fmi2Boolean is int, size_t is usize).
-    fn load(lib: &FmuLibrary) -> Result<Api, String> {
-        Ok(Api {
-            get_types_platform: lib.function("fmi2GetTypesPlatform")?,
-            get_version: lib.function("fmi2GetVersion")?,
-            instantiate: lib.function("fmi2Instantiate")?,
-            free_instance: lib.function("fmi2FreeInstance")?,
-            setup_experiment: lib.function("fmi2SetupExperiment")?,
-            enter_initialization_mode: lib.function("fmi2EnterInitializationMode")?,
-            exit_initialization_mode: lib.function("fmi2ExitInitializationMode")?,
-            terminate: lib.function("fmi2Terminate")?,
-            get_real: lib.function("fmi2GetReal")?,
-            get_integer: lib.function("fmi2GetInteger")?,
-            get_boolean: lib.function("fmi2GetBoolean")?,
-            get_string: lib.function("fmi2GetString")?,
-            do_step: lib.function("fmi2DoStep")?,
-        })
     }
 }
 
@@ -222,7 +107,7 @@ enum Value {
 }
 
 struct Probe<'a> {
-    api: &'a Api,
+    api: &'a Functions,
     problems: Vec<String>,
     reads: usize,
 }
@@ -233,9 +118,9 @@ fn cstr(s: &str) -> CString {
 }
 
 impl Probe<'_> {
-    fn status(&mut self, call: &str, s: Status) -> bool {
+    fn status(&mut self, call: &str, s: fmi2Status) -> bool {
         if s != OK {
-            self.problems.push(format!("{call} returned status {s}, expected fmi2OK (0)"));
+            self.problems.push(format!("{call} returned status {}, expected fmi2OK (0)", s.0));
         }
         s == OK
     }
@@ -250,30 +135,30 @@ impl Probe<'_> {
                 "fmi2GetTypesPlatform/fmi2GetVersion = {platform:?}/{version:?}, expected \"default\"/\"2.0\""
             ));
         }
-        let callbacks = CallbackFunctions {
+        let callbacks = fmi2CallbackFunctions {
             logger: Some(packaging_logger),
-            allocate_memory: Some(calloc),
-            free_memory: Some(free),
-            step_finished: None,
-            component_environment: std::ptr::null_mut(),
+            allocateMemory: Some(calloc),
+            freeMemory: Some(free),
+            stepFinished: None,
+            componentEnvironment: std::ptr::null_mut(),
         };
         let name = cstr(md.model_identifier().unwrap_or("fmu"));
         let resources = cstr(&format!("file://{}/", std::env::temp_dir().display()));
-        let instantiate = |guid: &CString, callbacks: &CallbackFunctions| {
+        let instantiate = |guid: &CString, callbacks: &fmi2CallbackFunctions| {
             // SAFETY: all pointers are valid NUL-terminated strings or the callbacks
             // struct, and outlive the instance (they live until `run` returns, after
             // fmi2FreeInstance).
             unsafe {
-                (api.instantiate)(name.as_ptr(), CO_SIMULATION, guid.as_ptr(), resources.as_ptr(), callbacks, 0, 0)
+                (api.instantiate)(name.as_ptr(), fmi2CoSimulation, guid.as_ptr(), resources.as_ptr(), callbacks, 0, 0)
             }
         };
 
         // A wrong GUID must be refused. The FMU's error message is expected, so
         // it is counted rather than printed, and the probe reports in one line.
         let mut refusals: i32 = 0;
-        let quiet = CallbackFunctions {
+        let quiet = fmi2CallbackFunctions {
             logger: Some(packaging_logger_count),
-            component_environment: (&mut refusals as *mut i32).cast(),
+            componentEnvironment: (&mut refusals as *mut i32).cast(),
             ..callbacks
         };
         let wrong = instantiate(&cstr("{00000000-0000-0000-0000-000000000000}"), &quiet);
@@ -321,7 +206,7 @@ impl Probe<'_> {
     }
 
     /// Reads every variable; in initialization mode also compares with the start values.
-    fn read_all(&mut self, c: Component, md: &ParsedDescription, stage: &str, check_starts: bool) {
+    fn read_all(&mut self, c: fmi2Component, md: &ParsedDescription, stage: &str, check_starts: bool) {
         for v in &md.model_variables.variables {
             let Some(got) = self.read(c, v, stage) else { continue };
             self.reads += 1;
@@ -340,7 +225,7 @@ impl Probe<'_> {
         }
     }
 
-    fn read(&mut self, c: Component, v: &ScalarVariable, stage: &str) -> Option<Value> {
+    fn read(&mut self, c: fmi2Component, v: &ScalarVariable, stage: &str) -> Option<Value> {
         let api = self.api;
         let vr = v.value_reference;
         let (s, value, call) = if v.real.is_some() {

@@ -36,10 +36,7 @@ pub fn workspace_root() -> PathBuf {
 
 /// Where packaging puts the archives: `$CARGO_TARGET_DIR/fmu` or `<workspace>/target/fmu`.
 pub fn default_fmu_dir() -> PathBuf {
-    match std::env::var_os("CARGO_TARGET_DIR") {
-        Some(t) if !t.is_empty() => PathBuf::from(t).join("fmu"),
-        _ => workspace_root().join("target").join("fmu"),
-    }
+    ::packaging::fmu_dir()
 }
 
 fn modified(p: &Path) -> Option<SystemTime> {

@@ -40,21 +40,25 @@ fn count() {
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         count();
-        // SAFETY: forwarded contract.
+        // SAFETY: the caller upholds GlobalAlloc::alloc's contract, which is all
+        // `System.alloc` asks for; the arguments are passed on unchanged.
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
         count();
-        // SAFETY: forwarded contract.
+        // SAFETY: the caller upholds GlobalAlloc::alloc_zeroed's contract, which is all
+        // `System.alloc_zeroed` asks for; the arguments are passed on unchanged.
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         count();
-        // SAFETY: forwarded contract.
+        // SAFETY: the caller upholds GlobalAlloc::realloc's contract, which is all
+        // `System.realloc` asks for; the arguments are passed on unchanged.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded contract.
+        // SAFETY: the caller upholds GlobalAlloc::dealloc's contract, which is all
+        // `System.dealloc` asks for; the arguments are passed on unchanged.
         unsafe { System.dealloc(ptr, layout) }
     }
 }

@@ -1,6 +1,10 @@
 //! Loading the packaged FMUs as any master does, for the workspace's tests:
 //! unzip `target/fmu/<id>.fmu`, read its modelDescription.xml and open its
 //! binary with the `fmi-rs` importer.
+//!
+//! This stays an independent importer on purpose: the shell and the `fmi-raw`
+//! importer share one declaration of the C types, so a mistake in it would be
+//! the same on both sides of the ABI; fmi-rs declares them on its own.
 
 use fmi_rs::fmi2::types::fmi2Status;
 use fmi_rs::fmi2::{log::Logger, CS, FMU2};

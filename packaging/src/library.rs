@@ -178,30 +178,30 @@ impl Probe<'_> {
         let start = e.as_ref().and_then(|e| e.start_time).unwrap_or(0.0);
         let stop = e.as_ref().and_then(|e| e.stop_time);
         let step = e.as_ref().and_then(|e| e.step_size).unwrap_or(1e-3);
-        // SAFETY: `c` is a live instance of this library, used from this thread only
-        // and freed once at the end (this holds for every block below that uses it).
+        // SAFETY: `c` is a live instance of this library (non-null, checked above),
+        // used from this thread only; the rest are plain values.
         let s = unsafe { (api.setup_experiment)(c, 0, 0.0, start, stop.is_some() as i32, stop.unwrap_or(0.0)) };
         if self.status("fmi2SetupExperiment", s) {
-            // SAFETY: see above.
+            // SAFETY: `c` is the live instance; it is the only argument.
             let s = unsafe { (api.enter_initialization_mode)(c) };
             if self.status("fmi2EnterInitializationMode", s) {
                 self.read_all(c, md, "initialization mode", true);
-                // SAFETY: see above.
+                // SAFETY: `c` is the live instance; it is the only argument.
                 let s = unsafe { (api.exit_initialization_mode)(c) };
                 if self.status("fmi2ExitInitializationMode", s) {
                     self.read_all(c, md, "after initialization", false);
-                    // SAFETY: see above.
+                    // SAFETY: `c` is the live instance; the rest are plain values.
                     let s = unsafe { (api.do_step)(c, start, step, 1) };
                     if self.status(&format!("fmi2DoStep(t = {start}, h = {step})"), s) {
                         self.read_all(c, md, "after one step", false);
                     }
                 }
             }
-            // SAFETY: see above.
+            // SAFETY: `c` is the live instance; it is the only argument.
             let s = unsafe { (api.terminate)(c) };
             self.status("fmi2Terminate", s);
         }
-        // SAFETY: see above; not used afterwards.
+        // SAFETY: `c` is the live instance, freed once here and not used afterwards.
         unsafe { (api.free_instance)(c) };
     }
 

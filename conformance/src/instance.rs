@@ -4,6 +4,9 @@ use crate::logger::{callbacks, LogSink, Message};
 use crate::{fmi2CoSimulation, fmi2Component, fmi2Status, status_name, CallbackFunctions, Fmu, Status, OK, WARNING};
 use std::ffi::{c_char, c_int, CStr, CString};
 
+/// fmi2GetReal, fmi2GetInteger, fmi2GetBoolean: the same shape, element type `T`.
+type GetFn<T> = unsafe extern "C" fn(fmi2Component, *const u32, usize, *mut T) -> Status;
+
 /// Options of [`Instance::with`].
 #[derive(Clone)]
 pub struct InstantiateArgs {
@@ -185,11 +188,18 @@ impl Instance {
         unsafe { (self.fmu.f.cancel_step)(self.c) }
     }
 
-    pub fn get_reals(&self, vrs: &[u32]) -> (Status, Vec<f64>) {
-        let mut out = vec![f64::from_bits(0x7ff8_dead_beef_0000); vrs.len()];
-        // SAFETY: `vrs` and `out` have `len` elements.
-        let s = unsafe { (self.fmu.f.get_real)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
+    /// One fmi2Get* call for `vrs`, into values pre-set to `fill` (a sentinel, so a
+    /// value the FMU did not write is seen).
+    fn get_n<T: Copy>(&self, f: GetFn<T>, vrs: &[u32], fill: T) -> (Status, Vec<T>) {
+        let mut out = vec![fill; vrs.len()];
+        // SAFETY: `f` is this FMU's fmi2Get* of element type T; `vrs` and `out` have
+        // `len` elements.
+        let s = unsafe { f(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
         (s, out)
+    }
+
+    pub fn get_reals(&self, vrs: &[u32]) -> (Status, Vec<f64>) {
+        self.get_n(self.fmu.f.get_real, vrs, f64::from_bits(0x7ff8_dead_beef_0000))
     }
 
     pub fn get_real(&self, vr: u32) -> (Status, f64) {
@@ -198,17 +208,11 @@ impl Instance {
     }
 
     pub fn get_integers(&self, vrs: &[u32]) -> (Status, Vec<i32>) {
-        let mut out = vec![i32::MIN + 7; vrs.len()];
-        // SAFETY: `vrs` and `out` have `len` elements.
-        let s = unsafe { (self.fmu.f.get_integer)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        (s, out)
+        self.get_n(self.fmu.f.get_integer, vrs, i32::MIN + 7)
     }
 
     pub fn get_booleans(&self, vrs: &[u32]) -> (Status, Vec<i32>) {
-        let mut out = vec![-7; vrs.len()];
-        // SAFETY: `vrs` and `out` have `len` elements.
-        let s = unsafe { (self.fmu.f.get_boolean)(self.c, vrs.as_ptr(), vrs.len(), out.as_mut_ptr()) };
-        (s, out)
+        self.get_n(self.fmu.f.get_boolean, vrs, -7)
     }
 
     /// fmi2GetString; the strings are copied before the next call can invalidate them.

@@ -4,71 +4,31 @@
 use crate::{fmi2FMUstate, CallbackFunctions, Fmu, Instance, Status};
 use std::ffi::{c_char, c_int};
 
+/// fmi2Get/SetXXX with raw pointers (NULL arrays, mismatched counts): one method
+/// per function, `<field>_raw`, calling the table's `<field>`.
+macro_rules! raw_get_set {
+    ($($method:ident => $field:ident($value:ty);)*) => {$(
+        /// # Safety
+        /// Non-null pointers must point to `nvr` elements of the function's type
+        /// (for strings set: each NULL or NUL-terminated).
+        pub unsafe fn $method(&self, vr: *const u32, nvr: usize, value: $value) -> Status {
+            // SAFETY: the pointers meet this method's contract, which is the C
+            // function's; `self.c` is a live instance.
+            unsafe { (self.fmu.f.$field)(self.c, vr, nvr, value) }
+        }
+    )*};
+}
+
 impl Instance {
-    /// fmi2Get/SetXXX with raw pointers (NULL arrays, mismatched counts).
-    ///
-    /// # Safety
-    /// Non-null pointers must point to `nvr` elements of the function's type.
-    pub unsafe fn get_real_raw(&self, vr: *const u32, nvr: usize, value: *mut f64) -> Status {
-        // SAFETY: the pointers meet this method's contract, which is the C
-        // function's; `self.c` is a live instance.
-        unsafe { (self.fmu.f.get_real)(self.c, vr, nvr, value) }
-    }
-
-    /// # Safety
-    /// As [`Instance::get_real_raw`].
-    pub unsafe fn set_real_raw(&self, vr: *const u32, nvr: usize, value: *const f64) -> Status {
-        // SAFETY: the pointers meet this method's contract, which is the C
-        // function's; `self.c` is a live instance.
-        unsafe { (self.fmu.f.set_real)(self.c, vr, nvr, value) }
-    }
-
-    /// # Safety
-    /// As [`Instance::get_real_raw`].
-    pub unsafe fn get_integer_raw(&self, vr: *const u32, nvr: usize, value: *mut i32) -> Status {
-        // SAFETY: the pointers meet this method's contract, which is the C
-        // function's; `self.c` is a live instance.
-        unsafe { (self.fmu.f.get_integer)(self.c, vr, nvr, value) }
-    }
-
-    /// # Safety
-    /// As [`Instance::get_real_raw`].
-    pub unsafe fn set_integer_raw(&self, vr: *const u32, nvr: usize, value: *const i32) -> Status {
-        // SAFETY: the pointers meet this method's contract, which is the C
-        // function's; `self.c` is a live instance.
-        unsafe { (self.fmu.f.set_integer)(self.c, vr, nvr, value) }
-    }
-
-    /// # Safety
-    /// As [`Instance::get_real_raw`].
-    pub unsafe fn get_boolean_raw(&self, vr: *const u32, nvr: usize, value: *mut i32) -> Status {
-        // SAFETY: the pointers meet this method's contract, which is the C
-        // function's; `self.c` is a live instance.
-        unsafe { (self.fmu.f.get_boolean)(self.c, vr, nvr, value) }
-    }
-
-    /// # Safety
-    /// As [`Instance::get_real_raw`].
-    pub unsafe fn set_boolean_raw(&self, vr: *const u32, nvr: usize, value: *const i32) -> Status {
-        // SAFETY: the pointers meet this method's contract, which is the C
-        // function's; `self.c` is a live instance.
-        unsafe { (self.fmu.f.set_boolean)(self.c, vr, nvr, value) }
-    }
-
-    /// # Safety
-    /// As [`Instance::get_real_raw`].
-    pub unsafe fn get_string_raw(&self, vr: *const u32, nvr: usize, value: *mut *const c_char) -> Status {
-        // SAFETY: the pointers meet this method's contract, which is the C
-        // function's; `self.c` is a live instance.
-        unsafe { (self.fmu.f.get_string)(self.c, vr, nvr, value) }
-    }
-
-    /// # Safety
-    /// As [`Instance::get_real_raw`]; each string non-null and NUL-terminated or NULL.
-    pub unsafe fn set_string_raw(&self, vr: *const u32, nvr: usize, value: *const *const c_char) -> Status {
-        // SAFETY: the pointers meet this method's contract, which is the C
-        // function's; `self.c` is a live instance.
-        unsafe { (self.fmu.f.set_string)(self.c, vr, nvr, value) }
+    raw_get_set! {
+        get_real_raw => get_real(*mut f64);
+        set_real_raw => set_real(*const f64);
+        get_integer_raw => get_integer(*mut i32);
+        set_integer_raw => set_integer(*const i32);
+        get_boolean_raw => get_boolean(*mut i32);
+        set_boolean_raw => set_boolean(*const i32);
+        get_string_raw => get_string(*mut *const c_char);
+        set_string_raw => set_string(*const *const c_char);
     }
 
     /// fmi2SetFMUstate with an arbitrary pointer.
@@ -77,8 +37,7 @@ impl Instance {
     /// The FMU may dereference `p`; pass a pointer to readable memory or one the
     /// FMU is documented to check.
     pub unsafe fn set_state_raw(&self, p: fmi2FMUstate) -> Status {
-        // SAFETY: the pointers meet this method's contract, which is the C
-        // function's; `self.c` is a live instance.
+        // SAFETY: `p` meets this method's contract; `self.c` is a live instance.
         unsafe { (self.fmu.f.set_fmu_state)(self.c, p) }
     }
 }

@@ -12,7 +12,7 @@
 //!   that the harness runs in parallel apart.
 
 use crate::api;
-use crate::api::Exported;
+use crate::api::{BaseType, Boolean, Exported, Integer, Real};
 use crate::states::Call;
 use fmi_raw::fmi2::*;
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -156,47 +156,48 @@ impl<M: Exported> Driver<M> {
         unsafe { api::simple::<M>(self.c, call) }
     }
 
-    pub fn set_real(&self, vr: &[u32], x: &[f64]) -> fmi2Status {
+    /// fmi2Set<T> of `x` at `vr`, through the generic entry point.
+    pub fn set<T: BaseType>(&self, vr: &[u32], x: &[T::C]) -> fmi2Status {
         assert_eq!(vr.len(), x.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::set::<M, api::Real>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+        // SAFETY: `self.c` is live, and both slices have vr.len() elements.
+        unsafe { api::set::<M, T>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+    }
+
+    /// fmi2Get<T> of `vr` into `out`, through the generic entry point.
+    pub fn get<T: BaseType>(&self, vr: &[u32], out: &mut [T::C]) -> fmi2Status {
+        assert_eq!(vr.len(), out.len());
+        // SAFETY: `self.c` is live, and both slices have vr.len() writable elements.
+        unsafe { api::get::<M, T>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+    }
+
+    pub fn set_real(&self, vr: &[u32], x: &[f64]) -> fmi2Status {
+        self.set::<Real>(vr, x)
     }
 
     pub fn get_real(&self, vr: &[u32], out: &mut [f64]) -> fmi2Status {
-        assert_eq!(vr.len(), out.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::get::<M, api::Real>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+        self.get::<Real>(vr, out)
     }
 
     pub fn set_integer(&self, vr: &[u32], x: &[i32]) -> fmi2Status {
-        assert_eq!(vr.len(), x.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::set::<M, api::Integer>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+        self.set::<Integer>(vr, x)
     }
 
     pub fn get_integer(&self, vr: &[u32], out: &mut [i32]) -> fmi2Status {
-        assert_eq!(vr.len(), out.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::get::<M, api::Integer>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+        self.get::<Integer>(vr, out)
     }
 
     pub fn set_boolean(&self, vr: &[u32], x: &[bool]) -> fmi2Status {
-        assert_eq!(vr.len(), x.len());
         let raw: Vec<fmi2Boolean> = x.iter().map(|&b| b as fmi2Boolean).collect();
         self.set_boolean_raw(vr, &raw)
     }
 
     /// fmi2SetBoolean with the values as the master passes them (no conversion here).
     pub fn set_boolean_raw(&self, vr: &[u32], x: &[fmi2Boolean]) -> fmi2Status {
-        assert_eq!(vr.len(), x.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::set::<M, api::Boolean>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+        self.set::<Boolean>(vr, x)
     }
 
     pub fn get_boolean(&self, vr: &[u32], out: &mut [fmi2Boolean]) -> fmi2Status {
-        assert_eq!(vr.len(), out.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::get::<M, api::Boolean>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+        self.get::<Boolean>(vr, out)
     }
 
     pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {

@@ -1,6 +1,10 @@
 //! Loading the packaged FMUs as any master does, for the workspace's tests:
 //! unzip `target/fmu/<id>.fmu`, read its modelDescription.xml and open its
 //! binary with the `fmi-rs` importer.
+//!
+//! This stays an independent importer on purpose: the shell and the `fmi-raw`
+//! importer share one declaration of the C types, so a mistake in it would be
+//! the same on both sides of the ABI; fmi-rs declares them on its own.
 
 use fmi_rs::fmi2::types::fmi2Status;
 use fmi_rs::fmi2::{log::Logger, CS, FMU2};
@@ -32,11 +36,15 @@ impl Captured {
     }
 }
 
-/// The `.fmu` of `model_identifier`, packaged first if it is missing.
+/// The `.fmu` of `model_identifier` in [`crate::fmu_dir`], packaged first if it
+/// is missing (one packaging run at a time in this process).
 pub fn fmu_path(model_identifier: &str) -> Result<PathBuf, String> {
-    let ws = crate::cargo::workspace()?;
-    let path = ws.target_dir.join("fmu").join(format!("{model_identifier}.fmu"));
+    static BUILD: Mutex<()> = Mutex::new(());
+    let _one_at_a_time = BUILD.lock().unwrap_or_else(|e| e.into_inner());
+    let path = crate::fmu_dir().join(format!("{model_identifier}.fmu"));
     if !path.exists() {
+        let ws = crate::cargo::workspace()?;
+        eprintln!("{} is missing; running cargo run --release -p packaging", path.display());
         let status = std::process::Command::new(std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into()))
             .args(["run", "--release", "-p", "packaging", "--manifest-path"])
             .arg(ws.root.join("Cargo.toml"))

@@ -2,7 +2,7 @@
 //!
 //! The call chain, as run by `cargo run --release -p packaging`:
 //! [`cargo::build_release`] builds the libraries listed in [`fmus::FMUS`];
-//! [`library::FmuLibrary`] loads each and checks it (symbols, the XML it exports,
+//! [`library::FmuLibrary`] loads each through the `fmi-raw` importer and checks it (symbols, the XML it exports,
 //! a probe of every value reference); [`html::index_html`] writes its
 //! documentation page; [`archive::zip_bytes`] zips it all, reproducibly.
 //! [`package`] does this for one FMU. With `--portable` the libraries come
@@ -22,7 +22,27 @@ pub mod symbols;
 
 use fmus::FmuCrate;
 use platforms::AddedBinaries;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
+
+/// The workspace root (packaging/ sits directly in it).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+/// Cargo's target directory: `$CARGO_TARGET_DIR` when set and not empty, else
+/// `<workspace>/target`.
+pub fn target_dir() -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(t) if !t.is_empty() => PathBuf::from(t),
+        _ => workspace_root().join("target"),
+    }
+}
+
+/// Where the packaged FMUs are, `<target>/fmu`: [`package`] writes them there,
+/// and the runner, the benchmarks and the conformance suite load them from there.
+pub fn fmu_dir() -> PathBuf {
+    target_dir().join("fmu")
+}
 
 /// How to package: the build the Linux libraries come from, and the
 /// libraries of other platforms to add.
@@ -79,10 +99,6 @@ pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate, options: &Options) -> Resu
     let one = |e: String| vec![e];
     let lib_path = cargo::library_path(ws, fmu, &options.build);
     let lib = library::FmuLibrary::load(&lib_path).map_err(one)?;
-    let missing = lib.missing_functions();
-    if !missing.is_empty() {
-        return Err(vec![format!("{} does not export {}", lib_path.display(), missing.join(", "))]);
-    }
     let xml = lib.model_description_xml().map_err(one)?;
     let md = check_xml(&xml, fmu.model_identifier)?;
     eprintln!("packaging: {}: probing every value reference", fmu.model_identifier);

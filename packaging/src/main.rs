@@ -36,7 +36,7 @@ fn options(args: &[String], ws: &cargo::Workspace) -> Result<Option<Options>, St
             other => return Err(format!("unknown argument {other:?}\n{USAGE}")),
         }
     }
-    Ok(Some(Options { build, added, out_dir: ws.target_dir.join("fmu") }))
+    Ok(Some(Options { build, added, out_dir: packaging::fmu_dir() }))
 }
 
 fn main() -> ExitCode {

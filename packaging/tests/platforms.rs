@@ -6,24 +6,23 @@
 //! under which every binary must need at most glibc 2.17.
 
 use packaging::archive::{list, read};
-use packaging::cargo::{library_path, workspace, Build, Workspace};
+use packaging::cargo::{library_path, workspace, Build};
 use packaging::fmus::FMUS;
 use packaging::platforms::{AddedBinaries, Platform};
 use packaging::symbols::{check_glibc_floor, glibc_needed, glibc_requirements, GLIBC_FLOOR};
 use packaging::{package, Options};
 
-fn archive(ws: &Workspace, id: &str) -> Vec<u8> {
-    let path = ws.target_dir.join("fmu").join(format!("{id}.fmu"));
+fn archive(id: &str) -> Vec<u8> {
+    let path = packaging::fmu_dir().join(format!("{id}.fmu"));
     std::fs::read(&path)
         .unwrap_or_else(|e| panic!("{}: {e} (run `cargo run --release -p packaging` first)", path.display()))
 }
 
 #[test]
 fn each_binary_needs_the_glibc_its_page_names() {
-    let ws = workspace().unwrap();
     let portable = std::env::var("SHAKETABLE_PORTABLE").is_ok_and(|v| v == "1");
     for fmu in FMUS {
-        let zip = archive(&ws, fmu.model_identifier);
+        let zip = archive(fmu.model_identifier);
         let so = read(&zip, &format!("binaries/linux64/{}.so", fmu.model_identifier)).unwrap();
         let needs = glibc_requirements(&so).unwrap();
         let newest = glibc_needed(&so).unwrap().expect("the FMU links glibc dynamically");

@@ -32,9 +32,8 @@ fn generation_date_is_the_commits() {
     if std::env::var_os("SOURCE_DATE_EPOCH").is_none() {
         assert_eq!(model_description::xml::generation_date_and_time(), Some(date.as_str()));
     }
-    let ws = workspace().unwrap();
     for fmu in FMUS {
-        let path = ws.target_dir.join("fmu").join(format!("{}.fmu", fmu.model_identifier));
+        let path = packaging::fmu_dir().join(format!("{}.fmu", fmu.model_identifier));
         let zip = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e} (package first)", path.display()));
         let xml = String::from_utf8(read(&zip, "modelDescription.xml").unwrap()).unwrap();
         let want = format!("generationDateAndTime=\"{}\"", model_description::xml::generation_date_and_time().unwrap());

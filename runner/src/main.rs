@@ -1,29 +1,7 @@
-//! `shaketable`: runs the shaking-table FMUs (`target/fmu/ShakingTable.fmu`
-//! and `DobController.fmu`) through an FMI 2.0 co-simulation master and
-//! reproduces the experiments of Iwasaki et al. (IFAC 2005).
-//!
-//! The FMUs are loaded as any master loads them (unzip, modelDescription.xml,
-//! shared library, variables by name); the model crates are not linked.
-//!
-//! Call chain: main (CLI) → batch (threads, one scenario each) → master (the
-//! step loop) → fmu (fmi-rs) → the FMUs; then metrics/spectra → csv, report,
-//! plots.
+//! `shaketable`, the command line: parses the arguments and calls the
+//! library (`src/lib.rs`), which holds the master, the batch and the reports.
 
-mod batch;
-mod calibrate;
-mod csv;
-mod fmu;
-mod identify;
-mod label;
-mod master;
-mod metrics;
-mod packaging;
-mod pilot;
-mod plots;
-mod reference;
-mod report;
-mod scenario;
-mod spectra;
+use shaketable::{batch, calibrate, fmu, master, packaging, pilot, plots, reference, report, scenario};
 
 use anyhow::{Context, Result};
 use batch::{Baselines, Batch};

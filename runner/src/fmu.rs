@@ -134,6 +134,22 @@ impl Fmu {
         names.iter().map(|n| self.vr(n)).collect()
     }
 
+    /// Whether output `output` depends directly on input `input`, as the
+    /// description's ModelStructure declares (no `dependencies` attribute
+    /// means: on every input, FMI 2.0 section 2.2.8).
+    pub fn depends_on(&self, output: &str, input: &str) -> Result<bool> {
+        let vars = &self.description.modelVariables;
+        let index = |name: &str| -> Result<u32> {
+            self.variable(name)?;
+            Ok(vars.iter().position(|v| v.name == name).map_or(0, |i| i as u32 + 1))
+        };
+        let (o, i) = (index(output)?, index(input)?);
+        let unknown = self.description.outputs.iter().find(|u| u.index == o).ok_or_else(|| {
+            anyhow!("Fmu::depends_on: {output} is not among the outputs of {}'s ModelStructure", self.model_identifier)
+        })?;
+        Ok(unknown.dependencies.as_ref().is_none_or(|d| d.contains(&i)))
+    }
+
     /// Parses `text` as a value of the variable `name`, by its declared type:
     /// reals and integers as numbers, booleans as true/false/1/0/on/off,
     /// enumerations by item name or item value.

@@ -14,6 +14,7 @@
 
 pub mod batch;
 pub mod calibrate;
+pub mod coupling;
 pub mod csv;
 pub mod fmu;
 pub mod identify;

@@ -1,12 +1,11 @@
 //! The co-simulation master: two FMUs, five connections, a fixed
 //! communication step h, and t = n·h at every point (never accumulated).
 //!
-//! Connections (plant → controller, and back):
-//!   plant.piston_displacement       → controller.piston_displacement
-//!   plant.table_acceleration_sensor → controller.table_acceleration
-//!   plant.cylinder_pressure         → controller.cylinder_pressure
-//!   plant.specimen_force_sensor     → controller.specimen_force_measured
-//!   controller.valve_command        → plant.valve_command
+//! The connections are those of the SSP system structure
+//! `ssp/ThreeFmu/SystemStructure.ssd` ([`crate::coupling`]): today
+//! plant.piston_displacement, table_acceleration_sensor, cylinder_pressure
+//! and specimen_force_sensor → the controller's sensor inputs, and
+//! controller.valve_command → plant.valve_command.
 //!
 //! The load cell's reading is always connected; only `compensator = load_cell`
 //! uses it, so the other compensators run exactly as without it.
@@ -24,15 +23,13 @@
 //! every point: it is the test's input, known at t_n, not a coupling signal.
 //!
 //! Optionally a third FMU, the specimen (`Specimen.fmu`; the plant then has
-//! `specimen_model = external`), with four more connections:
-//!   plant.table_displacement  → specimen.table_displacement
-//!   plant.table_velocity      → specimen.table_velocity
-//!   plant.table_acceleration  → specimen.table_acceleration
-//!   specimen.base_force       → plant.specimen_force_external
-//! `base_force` depends only on the table's displacement and velocity, while
-//! the plant's `table_acceleration`, `table_acceleration_sensor`,
-//! `specimen_force` and `specimen_force_sensor` depend directly on
-//! `specimen_force_external`. Gauss–Seidel
+//! `specimen_model = external`), with the SSD's four more connections: the
+//! table's displacement, velocity and acceleration to the specimen, its
+//! `base_force` to plant.specimen_force_external. `base_force` depends only
+//! on the table's displacement and velocity, while the plant outputs whose
+//! ModelStructure says they depend directly on `specimen_force_external`
+//! (the acceleration, its sensor, the force and the load cell) are read again
+//! once it is set. Gauss–Seidel
 //! at t_n: plant outputs → specimen displacement, velocity → specimen
 //! base_force → plant force; plant acceleration, sensors and force again →
 //! specimen acceleration; then the controller as above; step plant,
@@ -40,8 +37,9 @@
 //! every input, then step all three. The force is held over each step either
 //! way (explicit coupling: a splitting error of order h).
 
+use crate::coupling::{self, Side};
 use crate::fmu::{Fmu, Instance, Value};
-use anyhow::{Context, Result};
+use anyhow::{anyhow, Context, Result};
 use clap::ValueEnum;
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
@@ -62,26 +60,33 @@ impl MasterKind {
     }
 }
 
-/// Plant outputs read at every point; the first four feed the controller.
-pub const PLANT_OUTPUTS: [&str; 7] = [
-    "piston_displacement",
-    "table_acceleration_sensor",
-    "cylinder_pressure",
-    "specimen_force_sensor",
-    "table_acceleration",
-    "specimen_force",
-    "table_displacement",
-];
-/// Extra plant output read when a specimen FMU is connected.
-pub const PLANT_VELOCITY: &str = "table_velocity";
-/// Specimen outputs read at every point; the first feeds the plant.
-pub const SPECIMEN_OUTPUTS: [&str; 1] = ["base_force"];
-/// Controller inputs, fed from `PLANT_OUTPUTS[0..4]` in this order.
-pub const CONTROLLER_INPUTS: [&str; 4] =
-    ["piston_displacement", "table_acceleration", "cylinder_pressure", "specimen_force_measured"];
-/// Controller outputs read at every point; the first feeds the plant.
-pub const CONTROLLER_OUTPUTS: [&str; 5] =
-    ["valve_command", "displacement_reference", "disturbance_estimate", "dob_command", "acceleration_reference_used"];
+/// Plant outputs recorded besides those the other FMUs take (the sensors,
+/// and with a specimen FMU its table motion), in the recorded order.
+pub const PLANT_RECORDED: [&str; 3] = ["table_acceleration", "specimen_force", "table_displacement"];
+/// Controller outputs recorded besides the command the plant takes.
+pub const CONTROLLER_RECORDED: [&str; 4] =
+    ["displacement_reference", "disturbance_estimate", "dob_command", "acceleration_reference_used"];
+
+/// The recorded names, in column order: `(plant, controller, specimen)`.
+/// The plant's sensors come first (in the order of the connections, so one
+/// slice feeds the controller), the controller's command first; with a
+/// specimen, the plant outputs it takes that are not yet recorded follow.
+pub fn recorded(with_specimen: bool) -> Result<(Vec<&'static str>, Vec<&'static str>, Vec<&'static str>)> {
+    let mut plant: Vec<&str> = coupling::sensors()?.into_iter().map(|(o, _)| o).collect();
+    plant.extend(PLANT_RECORDED);
+    let mut specimen = Vec::new();
+    if with_specimen {
+        for (o, _) in coupling::between(Side::Plant, Side::Specimen)? {
+            if !plant.contains(&o) {
+                plant.push(o);
+            }
+        }
+        specimen = coupling::between(Side::Specimen, Side::Plant)?.into_iter().map(|(o, _)| o).collect();
+    }
+    let mut controller = vec![coupling::command()?.0];
+    controller.extend(CONTROLLER_RECORDED);
+    Ok((plant, controller, specimen))
+}
 
 /// What one run needs: the FMUs, the typed parameter values to set before
 /// initialization, and the time grid.
@@ -174,6 +179,58 @@ fn start(fmu: &Fmu, name: &str, params: &[(u32, Value)], stop: f64, trace: bool)
     Ok(inst)
 }
 
+/// The specimen FMU's connections, resolved once: the plant outputs it takes
+/// (`early` before its force is known, `late` after: those that depend
+/// directly on the force), the plant inputs its outputs feed, and the plant
+/// outputs read again once the force is set. Indices are into the plant's
+/// recorded outputs.
+#[derive(Default)]
+struct SpecimenWiring {
+    early: Vec<usize>,
+    early_vrs: Vec<u32>,
+    late: Vec<usize>,
+    late_vrs: Vec<u32>,
+    s_out: Vec<u32>,
+    force_vrs: Vec<u32>,
+    again: Vec<usize>,
+    again_vrs: Vec<u32>,
+}
+
+impl SpecimenWiring {
+    fn new(plant: &Fmu, specimen: &Fmu, plant_names: &[&str]) -> Result<SpecimenWiring> {
+        let from_specimen = coupling::between(Side::Specimen, Side::Plant)?;
+        let fed = |output: &str| -> Result<bool> {
+            for &(_, input) in &from_specimen {
+                if plant.depends_on(output, input)? {
+                    return Ok(true);
+                }
+            }
+            Ok(false)
+        };
+        let index = |name: &str| {
+            plant_names.iter().position(|&n| n == name).ok_or_else(|| anyhow!("master: plant.{name} is not recorded"))
+        };
+        let mut w = SpecimenWiring::default();
+        for (output, input) in coupling::between(Side::Plant, Side::Specimen)? {
+            let (at, vrs) =
+                if fed(output)? { (&mut w.late, &mut w.late_vrs) } else { (&mut w.early, &mut w.early_vrs) };
+            at.push(index(output)?);
+            vrs.push(specimen.vr(input)?);
+        }
+        for &(output, input) in &from_specimen {
+            w.s_out.push(specimen.vr(output)?);
+            w.force_vrs.push(plant.vr(input)?);
+        }
+        for (i, &name) in plant_names.iter().enumerate() {
+            if fed(name)? {
+                w.again.push(i);
+                w.again_vrs.push(plant.vr(name)?);
+            }
+        }
+        Ok(w)
+    }
+}
+
 /// Runs the co-simulation. `progress` is told how many steps were done, in chunks.
 pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
     let stop = s.steps as f64 * s.h;
@@ -186,49 +243,33 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
     let settings = read_back((s.plant, &plant), (s.controller, &ctrl))?;
 
     // Value references once, buffers once: the loop below allocates nothing.
-    let mut plant_names: Vec<&str> = PLANT_OUTPUTS.to_vec();
-    if spec.is_some() {
-        plant_names.push(PLANT_VELOCITY); // index 7, after table_displacement (6)
-    }
-    let n_p = plant_names.len();
+    let (plant_names, ctrl_names, spec_names) = recorded(spec.is_some())?;
+    let sensors = coupling::sensors()?;
+    let n_sens = sensors.len();
     let p_out = s.plant.vrs(&plant_names)?;
-    let p_in = [s.plant.vr("valve_command")?];
-    let c_in = s.controller.vrs(&CONTROLLER_INPUTS)?;
+    let p_in = [s.plant.vr(coupling::command()?.1)?];
+    let c_in = s.controller.vrs(&sensors.iter().map(|&(_, i)| i).collect::<Vec<_>>())?;
     let c_ref = [s.controller.vr("acceleration_reference")?];
-    let c_out = s.controller.vrs(&CONTROLLER_OUTPUTS)?;
-    let mut y_p = [0.0; PLANT_OUTPUTS.len() + 1];
-    let mut y_c = [0.0; CONTROLLER_OUTPUTS.len()];
-    let mut y_s = [0.0; SPECIMEN_OUTPUTS.len()];
-    // The specimen's connections, when there is one (else unused).
-    let (s_pos, s_acc, s_out, p_force, p_sensor, p_acc_force) = match s.specimen {
-        Some((f, _)) => (
-            f.vrs(&["table_displacement", "table_velocity"])?,
-            [f.vr("table_acceleration")?],
-            f.vrs(&SPECIMEN_OUTPUTS)?,
-            [s.plant.vr("specimen_force_external")?],
-            [s.plant.vr("table_acceleration_sensor")?],
-            s.plant.vrs(&["specimen_force_sensor", "table_acceleration", "specimen_force"])?,
-        ),
-        None => (vec![], [0], vec![], [0], [0], vec![]),
+    let c_out = s.controller.vrs(&ctrl_names)?;
+    let (mut y_p, mut y_c, mut y_s) = (vec![0.0; p_out.len()], vec![0.0; c_out.len()], vec![0.0; spec_names.len()]);
+    let wiring = match s.specimen {
+        Some((f, _)) => SpecimenWiring::new(s.plant, f, &plant_names)?,
+        None => SpecimenWiring::default(),
     };
-    // y_p holds PLANT_OUTPUTS in order: [1] sensor, [3] load cell, [4] acceleration,
-    // [5] force, [6] displacement, [7] velocity; the specimen's inputs are [6..8] and [4].
-    debug_assert_eq!(&PLANT_OUTPUTS[1], &"table_acceleration_sensor");
-    debug_assert_eq!(
-        &PLANT_OUTPUTS[3..7],
-        &["specimen_force_sensor", "table_acceleration", "specimen_force", "table_displacement"]
-    );
+    let (mut early, mut late, mut again) =
+        (vec![0.0; wiring.early.len()], vec![0.0; wiring.late.len()], vec![0.0; wiring.again.len()]);
+    let gather =
+        |from: &[f64], at: &[usize], to: &mut [f64]| at.iter().zip(to.iter_mut()).for_each(|(&i, y)| *y = from[i]);
 
     let rows = s.steps + 1;
     let mut time = Vec::with_capacity(rows);
     let mut columns: Vec<Column> = plant_names
         .iter()
         .map(|n| format!("plant.{n}"))
-        .chain(CONTROLLER_OUTPUTS.iter().map(|n| format!("controller.{n}")))
-        .chain(SPECIMEN_OUTPUTS.iter().filter(|_| spec.is_some()).map(|n| format!("specimen.{n}")))
+        .chain(ctrl_names.iter().map(|n| format!("controller.{n}")))
+        .chain(spec_names.iter().map(|n| format!("specimen.{n}")))
         .map(|name| Column { name, values: Vec::with_capacity(rows) })
         .collect();
-    let n_s = if spec.is_some() { y_s.len() } else { 0 };
 
     const CHUNK: usize = 4096;
     let began = Instant::now();
@@ -240,43 +281,47 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
         }
         match (s.kind, &spec) {
             (MasterKind::GaussSeidel, None) => {
-                plant.get_real(&p_out, &mut y_p[..n_p])?;
-                ctrl.set_real(&c_in, &y_p[..4])?;
+                plant.get_real(&p_out, &mut y_p)?;
+                ctrl.set_real(&c_in, &y_p[..n_sens])?;
                 ctrl.get_real(&c_out, &mut y_c)?;
                 plant.set_real(&p_in, &y_c[..1])?;
             }
             (MasterKind::Jacobi, None) => {
-                plant.get_real(&p_out, &mut y_p[..n_p])?;
+                plant.get_real(&p_out, &mut y_p)?;
                 ctrl.get_real(&c_out, &mut y_c)?;
-                ctrl.set_real(&c_in, &y_p[..4])?;
+                ctrl.set_real(&c_in, &y_p[..n_sens])?;
                 plant.set_real(&p_in, &y_c[..1])?;
             }
             (MasterKind::GaussSeidel, Some(sp)) => {
-                plant.get_real(&p_out, &mut y_p[..n_p])?;
-                sp.set_real(&s_pos, &y_p[6..8])?;
-                sp.get_real(&s_out, &mut y_s)?;
-                plant.set_real(&p_force, &y_s[..1])?;
+                plant.get_real(&p_out, &mut y_p)?;
+                gather(&y_p, &wiring.early, &mut early);
+                sp.set_real(&wiring.early_vrs, &early)?;
+                sp.get_real(&wiring.s_out, &mut y_s)?;
+                plant.set_real(&wiring.force_vrs, &y_s)?;
                 // These depend directly on the force just set.
-                plant.get_real(&p_sensor, &mut y_p[1..2])?;
-                plant.get_real(&p_acc_force, &mut y_p[3..6])?;
-                sp.set_real(&s_acc, &y_p[4..5])?;
-                ctrl.set_real(&c_in, &y_p[..4])?;
+                plant.get_real(&wiring.again_vrs, &mut again)?;
+                wiring.again.iter().zip(&again).for_each(|(&i, &y)| y_p[i] = y);
+                gather(&y_p, &wiring.late, &mut late);
+                sp.set_real(&wiring.late_vrs, &late)?;
+                ctrl.set_real(&c_in, &y_p[..n_sens])?;
                 ctrl.get_real(&c_out, &mut y_c)?;
                 plant.set_real(&p_in, &y_c[..1])?;
             }
             (MasterKind::Jacobi, Some(sp)) => {
-                plant.get_real(&p_out, &mut y_p[..n_p])?;
+                plant.get_real(&p_out, &mut y_p)?;
                 ctrl.get_real(&c_out, &mut y_c)?;
-                sp.get_real(&s_out, &mut y_s)?;
-                sp.set_real(&s_pos, &y_p[6..8])?;
-                sp.set_real(&s_acc, &y_p[4..5])?;
-                plant.set_real(&p_force, &y_s[..1])?;
-                ctrl.set_real(&c_in, &y_p[..4])?;
+                sp.get_real(&wiring.s_out, &mut y_s)?;
+                gather(&y_p, &wiring.early, &mut early);
+                gather(&y_p, &wiring.late, &mut late);
+                sp.set_real(&wiring.early_vrs, &early)?;
+                sp.set_real(&wiring.late_vrs, &late)?;
+                plant.set_real(&wiring.force_vrs, &y_s)?;
+                ctrl.set_real(&c_in, &y_p[..n_sens])?;
                 plant.set_real(&p_in, &y_c[..1])?;
             }
         }
         time.push(t);
-        for (c, &v) in columns.iter_mut().zip(y_p[..n_p].iter().chain(y_c.iter()).chain(y_s[..n_s].iter())) {
+        for (c, &v) in columns.iter_mut().zip(y_p.iter().chain(y_c.iter()).chain(y_s.iter())) {
             c.values.push(v);
         }
         if n < s.steps {

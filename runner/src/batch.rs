@@ -267,15 +267,18 @@ fn finish(
     let fs = 1.0 / h;
     let tables: Vec<Vec<f64>> =
         recs.iter().map(|(_, rec, _)| series(rec, "plant.table_acceleration", steps)).collect::<Result<_>>()?;
+    // One PSD per signal: the baselines' table PSDs serve every "vs bare".
+    let psds: Vec<Psd> = tables.iter().map(|a| metrics::psd(a, fs, nperseg)).collect();
     let mut outcomes = Vec::with_capacity(recs.len());
     for (i, (p, rec, csv)) in recs.into_iter().enumerate() {
         let a_table = tables[i].clone();
         let a_ref = series(&rec, "controller.acceleration_reference_used", steps)?;
-        let a_bare = base_of[i].map(|j| tables[j].as_slice());
-        let metrics = metrics::compute(&a_table, &a_ref, a_bare, fs, nperseg);
+        let psd_ref = metrics::psd(&a_ref, fs, nperseg);
+        let bare = base_of[i].map(|j| (tables[j].as_slice(), &psds[j]));
+        let metrics = metrics::compute((&a_table, &psds[i]), (&a_ref, &psd_ref), bare);
         outcomes.push(Outcome {
-            psd_table: metrics::psd(&a_table, fs, nperseg),
-            psd_ref: metrics::psd(&a_ref, fs, nperseg),
+            psd_table: psds[i].clone(),
+            psd_ref,
             scenario: p.scenario,
             resolved: p.resolved,
             rec,

@@ -28,3 +28,4 @@ pub mod reference;
 pub mod report;
 pub mod scenario;
 pub mod spectra;
+pub mod summary;

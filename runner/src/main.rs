@@ -1,7 +1,7 @@
 //! `shaketable`, the command line: parses the arguments and calls the
 //! library (`src/lib.rs`), which holds the master, the batch and the reports.
 
-use shaketable::{batch, calibrate, fmu, master, packaging, pilot, plots, reference, report, scenario};
+use shaketable::{batch, calibrate, fmu, master, packaging, pilot, plots, reference, report, scenario, summary};
 
 use anyhow::{Context, Result};
 use batch::{Baselines, Batch};
@@ -320,14 +320,15 @@ fn batch_command(
         reference: reference_text,
         wall: began.elapsed(),
     };
-    let figures = if run.is_none() { plots::write_all(&out_dir, &results)? } else { vec![] };
+    let sum = summary::Summary::new(&results, plant);
+    let figures = if run.is_none() { plots::write_all(&out_dir, &results, &sum)? } else { vec![] };
     info.wall = began.elapsed();
-    let json = serde_json::to_string_pretty(&report::metrics_json(&results, &info))?;
+    let json = serde_json::to_string_pretty(&report::metrics_json(&results, &sum, &info))?;
     write_file(&out_dir.join("metrics.json"), &json)?;
     if run.is_none() {
-        write_file(&out_dir.join("report.md"), &report::report_md(&results, &info, &figures))?;
+        write_file(&out_dir.join("report.md"), &report::report_md(&results, &sum, &info, &figures))?;
     }
-    print!("{}", report::summary(&results));
+    print!("{}", report::summary(&results, &sum));
     for o in &results.outcomes {
         for w in &o.rec.warnings {
             eprintln!("shaketable: warning: {}: {w}", o.scenario.name);

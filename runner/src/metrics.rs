@@ -87,14 +87,15 @@ fn rms(x: &[f64]) -> f64 {
 }
 
 /// Metrics of the table acceleration `a_t` against the reference `a_ref` and
-/// optionally the bare table's acceleration `a_bare` (same signal), all at `fs`.
-pub fn compute(a_t: &[f64], a_ref: &[f64], a_bare: Option<&[f64]>, fs: f64, nperseg: usize) -> Metrics {
-    let p_t = psd(a_t, fs, nperseg);
+/// optionally the bare table's acceleration `a_bare` (same signal), each given
+/// with its PSD (made once per run by the batch, for the reports too).
+pub fn compute(table: (&[f64], &Psd), reference: (&[f64], &Psd), bare: Option<(&[f64], &Psd)>) -> Metrics {
+    let ((a_t, p_t), (a_ref, p_ref)) = (table, reference);
     Metrics {
-        vs_reference: deviation(&p_t, &psd(a_ref, fs, nperseg)),
+        vs_reference: deviation(p_t, p_ref),
         nrmse_vs_reference: nrmse(a_t, a_ref),
-        vs_bare: a_bare.map(|b| deviation(&p_t, &psd(b, fs, nperseg))),
-        nrmse_vs_bare: a_bare.map(|b| nrmse(a_t, b)),
+        vs_bare: bare.map(|(_, p_b)| deviation(p_t, p_b)),
+        nrmse_vs_bare: bare.map(|(b, _)| nrmse(a_t, b)),
         rms_table_acceleration: rms(a_t),
         rms_reference: rms(a_ref),
     }
@@ -121,7 +122,8 @@ mod tests {
         let fs = 5000.0;
         let a_ref = multisine(100_000, fs, |_| 1.0);
         let half: Vec<f64> = a_ref.iter().map(|v| 0.5 * v).collect();
-        let m = compute(&half, &a_ref, Some(&a_ref), fs, NPERSEG);
+        let (p_half, p_ref) = (psd(&half, fs, NPERSEG), psd(&a_ref, fs, NPERSEG));
+        let m = compute((&half, &p_half), (&a_ref, &p_ref), Some((&a_ref, &p_ref)));
         let want = 20.0 * 0.5f64.log10(); // −6.02 dB at every bin
         assert!((m.vs_reference.max_abs_db - want.abs()).abs() < 1e-9);
         assert!((m.vs_reference.rms_db - want.abs()).abs() < 1e-9);
@@ -135,7 +137,8 @@ mod tests {
     fn identical_signals_deviate_by_zero() {
         let fs = 5000.0;
         let a = multisine(50_000, fs, |_| 1.0);
-        let m = compute(&a, &a, None, fs, NPERSEG);
+        let p = psd(&a, fs, NPERSEG);
+        let m = compute((&a, &p), (&a, &p), None);
         assert_eq!(m.vs_reference.max_abs_db, 0.0);
         assert_eq!(m.nrmse_vs_reference, 0.0);
         assert!(m.vs_bare.is_none());
@@ -149,7 +152,7 @@ mod tests {
         let fs = 5000.0;
         let a_ref = multisine(200_000, fs, |_| 1.0);
         let a_t = multisine(200_000, fs, |f| if (f - 6.5).abs() < 1e-9 { 2.0 } else { 1.0 });
-        let d = compute(&a_t, &a_ref, None, fs, NPERSEG).vs_reference;
+        let d = compute((&a_t, &psd(&a_t, fs, NPERSEG)), (&a_ref, &psd(&a_ref, fs, NPERSEG)), None).vs_reference;
         assert!((d.max_abs_at_hz - 6.5).abs() < 0.1, "at {}", d.max_abs_at_hz);
         // The window spreads the line over a few bins; the bin on the line sees ≈ +6 dB.
         assert!((d.max_signed_db - 6.02).abs() < 0.3, "{}", d.max_signed_db);

@@ -12,9 +12,10 @@
 //! licence) through plotters' ab_glyph feature, so no fontconfig or freetype is
 //! needed at build or run time.
 
-use crate::batch::{pairs, Outcome, Results};
+use crate::batch::{Outcome, Results};
 use crate::metrics::{deviation_curve, BAND, TOLERANCE_DB};
 use crate::spectra::Psd;
+use crate::summary::Summary;
 use anyhow::{anyhow, Result};
 use plotters::coord::combinators::{LogCoord, WithKeyPoints};
 use plotters::coord::Shift;
@@ -369,7 +370,7 @@ fn fig_deviation<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, caption: &st
 }
 
 /// Writes every figure into `dir`; returns (stem, caption) of each.
-pub fn write_all(dir: &Path, r: &Results) -> Result<Vec<(String, String)>> {
+pub fn write_all(dir: &Path, r: &Results, sum: &Summary) -> Result<Vec<(String, String)>> {
     register_font()?;
     let h = r.h;
     let mut out = Vec::new();
@@ -378,10 +379,10 @@ pub fn write_all(dir: &Path, r: &Results) -> Result<Vec<(String, String)>> {
     };
     render!(dir, "fig-reference", |root| fig_reference(&root, bare, h, r.nperseg))?;
     out.push(("fig-reference".into(), "Reference waveform and its PSD (cf. paper Fig. 4)".into()));
-    let prs = pairs(r);
+    let prs = &sum.pairs;
     // Each run against its own baseline (the same configuration without the specimen).
     let base_of = |o: &Outcome| o.baseline.map_or(bare, |i| &r.outcomes[i]);
-    for p in &prs {
+    for p in prs {
         let stem = format!("fig-specimen-{}", p.group);
         let title = p.off.scenario.specimen.map_or(p.group.to_owned(), |s| s.title());
         render!(dir, stem, |root| fig_specimen(&root, base_of(p.on), p.off, p.on, h, &title))?;
@@ -404,7 +405,7 @@ pub fn write_all(dir: &Path, r: &Results) -> Result<Vec<(String, String)>> {
             })
             .collect(),
     });
-    for p in &prs {
+    for p in prs {
         let title = p.off.scenario.specimen.map_or(p.group.to_owned(), |s| s.title());
         vs_bare.push(Panel {
             title: title.clone(),

@@ -1,12 +1,11 @@
 //! What a batch tells its reader: `metrics.json`, the terminal summary and
 //! `report.md`, all from the same numbers.
 
-use crate::batch::{pairs, Baselines, Outcome, Results};
+use crate::batch::{Baselines, Outcome, Results};
 use crate::fmu::Fmu;
-use crate::metrics::psd;
 use crate::metrics::{Deviation, BAND, TOLERANCE_DB};
-use crate::scenario::{Settings, Specimen, M_B};
-use crate::spectra::csd;
+use crate::scenario::Settings;
+use crate::summary::{Estimate, Summary};
 use serde_json::{json, Value as Json};
 use std::fmt::Write as _;
 use std::time::Duration;
@@ -45,7 +44,7 @@ fn fmu_json(f: &Fmu) -> Json {
 }
 
 /// The contents of `metrics.json`.
-pub fn metrics_json(r: &Results, info: &RunInfo) -> Json {
+pub fn metrics_json(r: &Results, sum: &Summary, info: &RunInfo) -> Json {
     let seed = r.outcomes.first().map(|o| o.resolved.seed);
     let scenarios: Vec<Json> = r
         .outcomes
@@ -71,7 +70,8 @@ pub fn metrics_json(r: &Results, info: &RunInfo) -> Json {
             })
         })
         .collect();
-    let reductions: Vec<Json> = pairs(r)
+    let reductions: Vec<Json> = sum
+        .pairs
         .iter()
         .map(|p| {
             json!({
@@ -112,7 +112,7 @@ pub fn metrics_json(r: &Results, info: &RunInfo) -> Json {
         "baseline": baseline_rule(r),
         "scenarios": scenarios,
         "dob_reduction": reductions,
-        "at_specimen_frequency": estimates(r, info).iter().map(|e| json!({
+        "at_specimen_frequency": sum.estimates.iter().map(|e| json!({
             "group": e.group,
             "specimen_frequency_hz": e.f_n,
             "bin_hz": e.bin_hz,
@@ -211,8 +211,8 @@ fn md_table(header: &[&str], rows: &[Vec<String>]) -> String {
     s
 }
 
-fn pair_rows(r: &Results) -> Vec<Vec<String>> {
-    pairs(r)
+fn pair_rows(sum: &Summary) -> Vec<Vec<String>> {
+    sum.pairs
         .iter()
         .map(|p| {
             let off = p.off.metrics.vs_bare.as_ref();
@@ -235,10 +235,10 @@ const PAIR_HEADER: [&str; 8] =
     ["specimen", "max abs dev off", "max abs dev on", "DOB reduction dB", "RMS off", "RMS on", "NRMSE off", "NRMSE on"];
 
 /// The summary printed to the terminal.
-pub fn summary(r: &Results) -> String {
+pub fn summary(r: &Results, sum: &Summary) -> String {
     let mut s = String::from("PSD deviation over 0.5–20 Hz (dB; worst is signed, + = table above) and NRMSE, vs reference and vs bare table:\n");
     s += &text_table(&HEADER, &rows(r));
-    let pr = pair_rows(r);
+    let pr = pair_rows(sum);
     if !pr.is_empty() {
         s += "\nDOB benefit per specimen (deviation vs bare table, dB):\n";
         s += &text_table(&PAIR_HEADER, &pr);
@@ -255,44 +255,6 @@ fn ref_level_db(o: &Outcome, f: f64) -> f64 {
     10.0 * (p.psd[k] / mean).log10()
 }
 
-fn rms(x: &[f64]) -> f64 {
-    (x.iter().map(|v| v * v).sum::<f64>() / x.len().max(1) as f64).sqrt()
-}
-
-/// What the DOB does at a specimen's natural frequency f_n, measured from the runs.
-///
-/// The plant and the controller are linear and every run sees the same
-/// reference, so a specimen run differs from the bare run only through the
-/// specimen force D: a − a_bare = −S·D, where S is the closed loop's
-/// force-to-table-acceleration sensitivity. S = −P(D, a − a_bare)/P(D, D)
-/// (Welch cross-spectra) is therefore exact, with and without the DOB.
-pub struct Estimate<'a> {
-    pub group: &'a str,
-    /// The specimen's fixed-base natural frequency sqrt(K_b/M_b)/2π, Hz.
-    pub f_n: f64,
-    /// The PSD bin nearest f_n, Hz.
-    pub bin_hz: f64,
-    /// H1 = P(D, G_B·D̂)/P(D, D) at that bin (DOB on): gain and phase (degrees).
-    pub gain: f64,
-    pub phase_deg: f64,
-    /// |1 − H|: the fraction of D the estimate misses.
-    pub estimate_error: f64,
-    /// |S|·M_t without and with the DOB: the force's effect on the table
-    /// relative to a free table of mass M_t.
-    pub sensitivity_off: f64,
-    pub sensitivity_on: f64,
-    /// RMS specimen force without and with the DOB, N.
-    pub force_rms_off: f64,
-    pub force_rms_on: f64,
-}
-
-impl Estimate<'_> {
-    /// |S_on/S_off|: the fraction of the force's effect the DOB leaves.
-    pub fn left(&self) -> f64 {
-        self.sensitivity_on / self.sensitivity_off
-    }
-}
-
 /// The value a scenario gave a controller Real, or its start value.
 fn controller_real(info: &RunInfo, o: &Outcome, name: &str) -> f64 {
     use crate::fmu::Value;
@@ -302,52 +264,6 @@ fn controller_real(info: &RunInfo, o: &Outcome, name: &str) -> f64 {
         Ok(Value::Real(x)) => x,
         _ => f64::NAN,
     }
-}
-
-fn m_t(info: &RunInfo) -> f64 {
-    match info.plant.start_value("M_t") {
-        Ok(crate::fmu::Value::Real(m)) => m,
-        _ => f64::NAN,
-    }
-}
-
-/// [`Estimate`] for every pair whose specimen has one natural frequency.
-pub fn estimates<'a>(r: &'a Results, info: &RunInfo) -> Vec<Estimate<'a>> {
-    let fs = 1.0 / r.h;
-    let n = r.steps;
-    let at = |bin: usize, x: &[f64], y: &[f64]| -> rustfft::num_complex::Complex<f64> {
-        let (_, pxy) = csd(x, y, fs, r.nperseg);
-        pxy[bin] / psd(x, fs, r.nperseg).psd[bin]
-    };
-    let sensitivity = |o: &Outcome, bin: usize| -> Option<f64> {
-        let bare = &r.outcomes[o.baseline?];
-        let d = &o.rec.column("plant.specimen_force")?[..n];
-        let diff: Vec<f64> = o.a_table.iter().zip(&bare.a_table).map(|(a, b)| a - b).collect();
-        Some(at(bin, d, &diff).norm() * m_t(info))
-    };
-    pairs(r)
-        .into_iter()
-        .filter_map(|p| {
-            let Some(Specimen::Table1(_, k, _)) = p.on.scenario.specimen else { return None };
-            let f_n = (k / M_B).sqrt() / (2.0 * std::f64::consts::PI);
-            let df = p.on.psd_table.df;
-            let bin = ((f_n / df).round() as usize).min(p.on.psd_table.psd.len() - 1);
-            let d_on = &p.on.rec.column("plant.specimen_force")?[..n];
-            let h = at(bin, d_on, &p.on.rec.column("controller.disturbance_estimate")?[..n]);
-            Some(Estimate {
-                group: p.group,
-                f_n,
-                bin_hz: bin as f64 * df,
-                gain: h.norm(),
-                phase_deg: h.arg().to_degrees(),
-                estimate_error: (rustfft::num_complex::Complex::new(1.0, 0.0) - h).norm(),
-                sensitivity_off: sensitivity(p.off, bin)?,
-                sensitivity_on: sensitivity(p.on, bin)?,
-                force_rms_off: rms(&p.off.rec.column("plant.specimen_force")?[..n]),
-                force_rms_on: rms(d_on),
-            })
-        })
-        .collect()
 }
 
 const ESTIMATE_HEADER: [&str; 10] = [
@@ -383,11 +299,10 @@ fn estimate_rows(es: &[Estimate]) -> Vec<Vec<String>> {
 }
 
 /// The explanation of the 13.2 Hz specimen, written from the numbers.
-fn specimen_13_2(r: &Results, info: &RunInfo) -> Option<String> {
-    let all = pairs(r);
+fn specimen_13_2(sum: &Summary, info: &RunInfo) -> Option<String> {
+    let (all, es) = (&sum.pairs, &sum.estimates);
     let p = all.iter().find(|p| p.group == "13.2Hz")?;
     let (off, on) = (p.off.metrics.vs_bare.as_ref()?, p.on.metrics.vs_bare.as_ref()?);
-    let es = estimates(r, info);
     let e = es.iter().find(|e| e.group == "13.2Hz")?;
     let shape = |d: &Deviation| if d.max_signed_db < 0.0 { "dip" } else { "peak" };
     let omega_l = controller_real(info, p.on, "omega_l");
@@ -564,7 +479,7 @@ fn baselines_md(r: &Results) -> String {
 }
 
 /// The contents of `report.md`. `figures` are (file stem, caption) pairs.
-pub fn report_md(r: &Results, info: &RunInfo, figures: &[(String, String)]) -> String {
+pub fn report_md(r: &Results, sum: &Summary, info: &RunInfo, figures: &[(String, String)]) -> String {
     let mut s = String::from("# Shaking table with disturbance observer: co-simulation results\n\n");
     let _ = writeln!(s, "Generated by `{}`.\n", info.command);
     s += "## Settings\n\n";
@@ -622,12 +537,12 @@ pub fn report_md(r: &Results, info: &RunInfo, figures: &[(String, String)]) -> S
     s += "- a_table is the plant's true `table_acceleration`; the reference is the controller output `acceleration_reference_used`.\n\n";
     s += "## Results per scenario\n\n";
     s += &md_table(&HEADER, &self::rows(r));
-    let pr = pair_rows(r);
+    let pr = pair_rows(sum);
     if !pr.is_empty() {
         s += "\n## DOB benefit per specimen\n\nDeviation from the bare table's PSD, dB.\n\n";
         s += &md_table(&PAIR_HEADER, &pr);
     }
-    let es = estimates(r, info);
+    let es = &sum.estimates;
     if !es.is_empty() {
         s += "\n## What the DOB does at each specimen's frequency\n\n\
               At the PSD bin nearest each specimen's natural frequency f_n: *estimate gain/phase* is the H1 transfer \
@@ -636,9 +551,9 @@ pub fn report_md(r: &Results, info: &RunInfo, figures: &[(String, String)]) -> S
               loop's force-to-table-acceleration sensitivity S = −P(D, a − a_bare)/P(D, D), times the table mass, without \
               and with the DOB: exact here, since the runs are linear and share the reference, so a − a_bare is caused by D \
               alone. 1 would be a free table of mass M_t. *DOB leaves* = abs(S_on/S_off). RMS D is the specimen force's RMS.\n\n";
-        s += &md_table(&ESTIMATE_HEADER, &estimate_rows(&es));
+        s += &md_table(&ESTIMATE_HEADER, &estimate_rows(es));
     }
-    if let Some(text) = specimen_13_2(r, info) {
+    if let Some(text) = specimen_13_2(sum, info) {
         s += "\n## The 13.2 Hz specimen\n\n";
         s += &text;
     }

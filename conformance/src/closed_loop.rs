@@ -1,6 +1,6 @@
 //! The closed loop of the two FMUs, coupled Gauss–Seidel at a fixed
-//! communication step: at each point t_n the plant's sensor outputs go to the
-//! controller, the controller's valve command (direct feedthrough at a sample
+//! communication step, with the runner's connections: at each point t_n the
+//! plant's sensor outputs (the load cell's too) go to the controller, the controller's valve command (direct feedthrough at a sample
 //! instant) goes to the plant, then both step to t_n + h. t_n = n·h.
 
 use crate::{Fmu, Instance, OK, WARNING};
@@ -8,12 +8,16 @@ use crate::{Fmu, Instance, OK, WARNING};
 /// The communication step of every closed-loop test: the controller's Ts.
 pub const H: f64 = 2e-4;
 
-/// Plant output → controller input, by name.
-pub const SENSORS: &[(&str, &str)] = &[
-    ("piston_displacement", "piston_displacement"),
-    ("table_acceleration_sensor", "table_acceleration"),
-    ("cylinder_pressure", "cylinder_pressure"),
-];
+/// Plant output → controller input, by name: the connections of the runner's
+/// table (`shaketable::coupling`, read from `ssp/ThreeFmu/SystemStructure.ssd`).
+pub fn sensors() -> Vec<(&'static str, &'static str)> {
+    shaketable::coupling::sensors().unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Controller output → plant input: the valve command.
+pub fn command() -> (&'static str, &'static str) {
+    shaketable::coupling::command().unwrap_or_else(|e| panic!("{e}"))
+}
 
 /// Parameters of one closed-loop run, set in initialization mode.
 #[derive(Clone, Debug)]
@@ -93,11 +97,12 @@ impl ClosedLoop {
             assert_eq!(i.set_real(c.vr("reference_duration"), v.reference_duration), OK, "{}", i.last());
             assert_eq!(i.set_real(c.vr("reference_ramp"), v.reference_ramp), OK, "{}", i.last());
         });
+        let (sensors, (valve_out, valve_in)) = (sensors(), command());
         ClosedLoop {
-            sensors_out: SENSORS.iter().map(|(o, _)| p.vr(o)).collect(),
-            sensors_in: SENSORS.iter().map(|(_, i)| c.vr(i)).collect(),
-            valve_out: c.vr("valve_command"),
-            valve_in: p.vr("valve_command"),
+            sensors_out: sensors.iter().map(|(o, _)| p.vr(o)).collect(),
+            sensors_in: sensors.iter().map(|(_, i)| c.vr(i)).collect(),
+            valve_out: c.vr(valve_out),
+            valve_in: p.vr(valve_in),
             reference_in: v.external_reference.then(|| c.vr("acceleration_reference")),
             plant,
             ctrl,

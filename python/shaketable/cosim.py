@@ -211,10 +211,13 @@ class Slave:
 
 
 # The plant -> controller connections: (plant output, controller input, whether
-# the output depends directly on the plant's specimen_force_external). One more
-# sensor is one more line here; those that depend on the force must be adjacent
-# (with a specimen, the Gauss-Seidel loop reads them again, in one call, after
-# setting the force).
+# the output depends directly on the plant's specimen_force_external). They are
+# the connections of ssp/ThreeFmu/SystemStructure.ssd, which the Rust runner
+# compiles in; an installed package cannot read ssp/, so this is a copy, and
+# tests/python/test_ssp.py checks it against both SSDs (and the flags against
+# the plant's ModelStructure). Those that depend on the force must be adjacent
+# here (with a specimen, the Gauss-Seidel loop reads them again, in one call,
+# after setting the force).
 SENSORS = [
     ("piston_displacement", "piston_displacement", False),
     ("table_acceleration_sensor", "table_acceleration", True),

@@ -12,12 +12,14 @@ import os
 import re
 import subprocess
 import sys
+import xml.etree.ElementTree as ET
 import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
 
+import cosim
 import masters
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -89,3 +91,29 @@ def test_the_ssp_readme_tool_examples_run_as_written(built, tool, block, shorten
     r = subprocess.run([sys.executable, "-c", code.replace(*shorten)], cwd=ROOT, env=env,
                        capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-3000:]
+
+
+def _connections(name):
+    """(startElement, startConnector, endElement, endConnector) of ssp/<name>'s SSD, in file order."""
+    root = ET.parse(ROOT / "ssp" / name / "SystemStructure.ssd").getroot()
+    ns = "{http://ssp-standard.org/SSP1/SystemStructureDescription}"
+    return [(c.get("startElement"), c.get("startConnector"), c.get("endElement"), c.get("endConnector"))
+            for c in root.iter(f"{ns}Connection")]
+
+
+def test_the_python_master_makes_the_connections_of_the_ssds(plant_fmu):
+    from fmpy import read_model_description
+
+    three, two = _connections("ThreeFmu"), _connections("ShakingTableDob")
+    # ThreeFmu's SSD is the Rust runner's table (runner/src/coupling.rs); the two-FMU system is it
+    # without the specimen, in the same order.
+    assert len(three) == 9
+    assert two == [c for c in three if "specimen" not in (c[0], c[2])]
+    py = [("plant", p, "controller", c) for p, c, _ in cosim.SENSORS]
+    py.append(("controller", cosim.CTRL_OUT[0], "plant", "valve_command"))
+    assert sorted(py) == sorted(two)
+    # The force-fed flags are what the plant's ModelStructure declares.
+    md = read_model_description(str(plant_fmu))
+    deps = {o.variable.name: {d.name for d in o.dependencies} for o in md.outputs}
+    assert {p: fed for p, _, fed in cosim.SENSORS} == {p: "specimen_force_external" in deps[p] for p, _, _ in
+                                                          cosim.SENSORS}

@@ -21,6 +21,7 @@ pub mod identify;
 pub mod label;
 pub mod master;
 pub mod metrics;
+pub mod narrative;
 pub mod packaging;
 pub mod pilot;
 pub mod plots;

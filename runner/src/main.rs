@@ -319,6 +319,7 @@ fn batch_command(
         specimen,
         reference: reference_text,
         wall: began.elapsed(),
+        narratives: &file.narratives,
     };
     let sum = summary::Summary::new(&results, plant);
     let figures = if run.is_none() { plots::write_all(&out_dir, &results, &sum)? } else { vec![] };

@@ -4,6 +4,7 @@
 use crate::batch::{Baselines, Outcome, Results};
 use crate::fmu::Fmu;
 use crate::metrics::{Deviation, BAND, TOLERANCE_DB};
+use crate::narrative::{self, Narrative};
 use crate::scenario::Settings;
 use crate::summary::{Estimate, Summary};
 use serde_json::{json, Value as Json};
@@ -21,6 +22,8 @@ pub struct RunInfo<'a> {
     /// "built-in test signal (docs/test-signal.md)" or the record's file name.
     pub reference: String,
     pub wall: Duration,
+    /// The scenario file's explanations, each a section of report.md.
+    pub narratives: &'a [Narrative],
 }
 
 fn dev_json(d: &Deviation) -> Json {
@@ -128,7 +131,7 @@ pub fn metrics_json(r: &Results, sum: &Summary, info: &RunInfo) -> Json {
     })
 }
 
-fn f2(x: f64) -> String {
+pub(crate) fn f2(x: f64) -> String {
     format!("{x:+.2}")
 }
 
@@ -247,7 +250,7 @@ pub fn summary(r: &Results, sum: &Summary) -> String {
 }
 
 /// 10 log10 of the reference PSD at `f` relative to its mean over the flat 2–15 Hz part.
-fn ref_level_db(o: &Outcome, f: f64) -> f64 {
+pub(crate) fn ref_level_db(o: &Outcome, f: f64) -> f64 {
     let p = &o.psd_ref;
     let flat: Vec<f64> = p.bins_in(2.0, 15.0).map(|k| p.psd[k]).collect();
     let mean = flat.iter().sum::<f64>() / flat.len().max(1) as f64;
@@ -256,7 +259,7 @@ fn ref_level_db(o: &Outcome, f: f64) -> f64 {
 }
 
 /// The value a scenario gave a controller Real, or its start value.
-fn controller_real(info: &RunInfo, o: &Outcome, name: &str) -> f64 {
+pub(crate) fn controller_real(info: &RunInfo, o: &Outcome, name: &str) -> f64 {
     use crate::fmu::Value;
     let vr = info.controller.vr(name).ok();
     let set = o.resolved.controller.iter().find(|(v, _)| Some(*v) == vr).map(|&(_, v)| v);
@@ -296,155 +299,6 @@ fn estimate_rows(es: &[Estimate]) -> Vec<Vec<String>> {
             ]
         })
         .collect()
-}
-
-/// The explanation of the 13.2 Hz specimen, written from the numbers.
-fn specimen_13_2(sum: &Summary, info: &RunInfo) -> Option<String> {
-    let (all, es) = (&sum.pairs, &sum.estimates);
-    let p = all.iter().find(|p| p.group == "13.2Hz")?;
-    let (off, on) = (p.off.metrics.vs_bare.as_ref()?, p.on.metrics.vs_bare.as_ref()?);
-    let e = es.iter().find(|e| e.group == "13.2Hz")?;
-    let shape = |d: &Deviation| if d.max_signed_db < 0.0 { "dip" } else { "peak" };
-    let omega_l = controller_real(info, p.on, "omega_l");
-    let lag = 3.0 * (2.0 * std::f64::consts::PI * e.f_n / omega_l).atan();
-    let df = p.off.psd_table.df;
-    let place = |f: f64| {
-        let bins = ((f - e.f_n) / df).round();
-        match bins {
-            0.0 => format!("the PSD bin nearest the specimen's fixed-base frequency {:.2} Hz", e.f_n),
-            b => format!(
-                "{} bin{} (Δf = {df:.3} Hz) {} the specimen's fixed-base frequency {:.2} Hz",
-                b.abs(),
-                if b.abs() > 1.0 { "s" } else { "" },
-                if b < 0.0 { "below" } else { "above" },
-                e.f_n
-            ),
-        }
-    };
-    let others = |f: &dyn Fn(&Estimate) -> String| -> String {
-        let v: Vec<String> =
-            es.iter().filter(|x| x.group != "13.2Hz").map(|x| format!("{} {}", x.group, f(x))).collect();
-        if v.is_empty() {
-            "–".into()
-        } else {
-            v.join(", ")
-        }
-    };
-    let mut s = String::new();
-    let _ = writeln!(
-        s,
-        "**Without the DOB** the worst deviation from the bare table is a {} of {} dB at {:.2} Hz, {}; \
-         RMS {:.2} dB over the band, NRMSE vs bare {:.3}. The other specimens' worst |deviation| without the DOB: {}.",
-        shape(off),
-        f2(off.max_signed_db),
-        off.max_abs_at_hz,
-        place(off.max_abs_at_hz),
-        off.rms_db,
-        p.off.metrics.nrmse_vs_bare.unwrap_or(f64::NAN),
-        {
-            let v: Vec<String> = all
-                .iter()
-                .filter(|q| q.group != "13.2Hz")
-                .filter_map(|q| Some(format!("{} {:.2} dB", q.group, q.off.metrics.vs_bare.as_ref()?.max_abs_db)))
-                .collect();
-            v.join(", ")
-        },
-    );
-    if off.max_signed_db < 0.0 {
-        let _ = writeln!(
-            s,
-            "\nA dip at the specimen's own frequency is the signature of a tuned vibration absorber: the lightly damped \
-             specimen (damping ratio 0.001) swings against the table, and its reaction force holds the table back there."
-        );
-    }
-    let _ = writeln!(
-        s,
-        "\nWhy it is so much deeper than for the lower specimens shows in the closed loop's force-to-acceleration \
-         sensitivity S (table above): at the specimen's frequency a given specimen force moves the table \
-         {:.3}·D/M_t without the DOB, against {} for the lower specimens. The position and pressure loops hold the \
-         table against a force at low frequency, and less and less as the frequency rises.",
-        e.sensitivity_off,
-        others(&|x| format!("{:.3}", x.sensitivity_off)),
-    );
-    let verb = if on.max_abs_db + 0.05 < off.max_abs_db { "falls" } else { "does not fall" };
-    let band = if on.within_tolerance { "stays within" } else { "still leaves" };
-    let _ = writeln!(
-        s,
-        "\n**With the DOB** the worst deviation is a {} of {} dB at {:.2} Hz, {}: the worst |deviation| {verb} by \
-         {:.2} dB ({:.2} → {:.2} dB), the RMS deviation goes from {:.2} to {:.2} dB and the NRMSE vs bare from {:.3} to \
-         {:.3}. The run {band} the ±3 dB band.",
-        shape(on),
-        f2(on.max_signed_db),
-        on.max_abs_at_hz,
-        place(on.max_abs_at_hz),
-        off.max_abs_db - on.max_abs_db,
-        off.max_abs_db,
-        on.max_abs_db,
-        off.rms_db,
-        on.rms_db,
-        p.off.metrics.nrmse_vs_bare.unwrap_or(f64::NAN),
-        p.on.metrics.nrmse_vs_bare.unwrap_or(f64::NAN),
-    );
-    let _ = writeln!(
-        s,
-        "\nThe DOB cuts the sensitivity at {:.2} Hz to {:.3} (it leaves {:.0} % of the force's effect, {:+.1} dB; lower \
-         specimens: {}). Two things keep that from being enough:",
-        e.f_n,
-        e.sensitivity_on,
-        100.0 * e.left(),
-        20.0 * e.left().log10(),
-        others(&|x| format!("{:.0} %", 100.0 * x.left())),
-    );
-    let _ = writeln!(
-        s,
-        "\n- *The force grows.* Once the table keeps moving at {:.1} Hz, it drives the specimen at its resonance: the RMS \
-         specimen force rises from {:.0} N to {:.0} N (×{:.1}; lower specimens: {}).",
-        e.f_n,
-        e.force_rms_off,
-        e.force_rms_on,
-        e.force_rms_on / e.force_rms_off,
-        others(&|x| format!("×{:.1}", x.force_rms_on / x.force_rms_off)),
-    );
-    let _ = writeln!(
-        s,
-        "- *What is left comes after the estimate.* The force estimate G_B·D̂ is best at this frequency: gain {:.3}, phase \
-         {:+.1}°, so it misses only {:.0} % of D (|1 − H|; lower specimens: {}, where the phase lead of G_B's six 0.5 Hz \
-         high-pass sections dominates). The {:.0} % that is left of the force's effect therefore arises after the \
-         estimate: in the command path G_L·N(s)/A_a, where G_L = (ω_l/(s + ω_l))³ alone lags by {:.1}° at f_n and would \
-         by itself leave 2 sin(φ/2) = {:.0} % of a perfectly estimated force, and in what eqs (17)–(18) leave out (the \
-         hydrostatic coupling K_j, C_j) as the loop responds to the command.",
-        e.gain,
-        e.phase_deg,
-        100.0 * e.estimate_error,
-        others(&|x| format!("{:.0} %", 100.0 * x.estimate_error)),
-        100.0 * e.left(),
-        lag.to_degrees(),
-        100.0 * 2.0 * (lag / 2.0).sin(),
-    );
-    let _ = writeln!(
-        s,
-        "\nThe result is that the lightly damped specimen mode, a {} of the table without the DOB, shows as a {} of {} dB \
-         with it.",
-        shape(off),
-        shape(on),
-        f2(on.max_signed_db),
-    );
-    if !info.reference.starts_with("built-in") {
-        return Some(s);
-    }
-    let _ = writeln!(
-        s,
-        "\nThe specimen's frequency lies in the flat part of the test signal, just below the 15 Hz corner where the \
-         (15/f)⁸ roll-off starts: the reference PSD at {:.2} Hz is {:+.1} dB and at {:.2} Hz {:+.1} dB relative to the \
-         flat 2–15 Hz level (at 20 Hz: {:+.1} dB). These deviations are measured where the signal has full power, not in \
-         the roll-off.",
-        off.max_abs_at_hz,
-        ref_level_db(p.off, off.max_abs_at_hz),
-        on.max_abs_at_hz,
-        ref_level_db(p.off, on.max_abs_at_hz),
-        ref_level_db(p.off, 19.99),
-    );
-    Some(s)
 }
 
 /// How the baselines were chosen, for metrics.json.
@@ -553,9 +407,10 @@ pub fn report_md(r: &Results, sum: &Summary, info: &RunInfo, figures: &[(String,
               alone. 1 would be a free table of mass M_t. *DOB leaves* = abs(S_on/S_off). RMS D is the specimen force's RMS.\n\n";
         s += &md_table(&ESTIMATE_HEADER, &estimate_rows(es));
     }
-    if let Some(text) = specimen_13_2(sum, info) {
-        s += "\n## The 13.2 Hz specimen\n\n";
-        s += &text;
+    for n in info.narratives {
+        if let Some(text) = narrative::render(n, sum, info) {
+            let _ = write!(s, "\n## {}\n\n{text}", n.title);
+        }
     }
     let warned: Vec<&Outcome> = r.outcomes.iter().filter(|o| !o.rec.warnings.is_empty()).collect();
     if !warned.is_empty() {

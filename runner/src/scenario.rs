@@ -8,6 +8,7 @@
 
 use crate::fmu::{Fmu, Value};
 use crate::master::MasterKind;
+use crate::narrative::{self, Narrative};
 use anyhow::{anyhow, bail, Context, Result};
 use clap::ValueEnum;
 use serde::{Deserialize, Serialize};
@@ -293,6 +294,8 @@ pub struct ScenarioFile {
     pub step: Option<f64>,
     pub baseline: Option<String>,
     pub scenarios: Vec<Scenario>,
+    /// Explanations for report.md (`[[narrative]]`).
+    pub narratives: Vec<Narrative>,
 }
 
 #[derive(Deserialize)]
@@ -306,6 +309,8 @@ struct FileFormat {
     baseline: Option<String>,
     #[serde(default)]
     scenario: Vec<EntryFormat>,
+    #[serde(default)]
+    narrative: Vec<Narrative>,
 }
 
 #[derive(Deserialize)]
@@ -380,7 +385,14 @@ impl ScenarioFile {
                 bail!("{origin}: baseline {b:?} is not one of its scenarios");
             }
         }
+        for n in &f.narrative {
+            if !scenarios.iter().any(|s| s.group == n.group) {
+                bail!("{origin}: narrative {:?} is about no group of its scenarios", n.group);
+            }
+            narrative::check(n, origin)?;
+        }
         Ok(ScenarioFile {
+            narratives: f.narrative,
             preset: f.preset,
             seed: f.seed,
             duration: f.duration,

@@ -121,7 +121,9 @@ pub fn render(n: &Narrative, sum: &Summary, info: &RunInfo) -> Option<String> {
     let mut last_item = false;
     for p in n.paragraph.iter().filter(|p| p.when.as_deref().is_none_or(holds)) {
         let item = p.text.starts_with("- ");
-        if !s.is_empty() && !(item && last_item) {
+        // A blank line between paragraphs, none inside a list.
+        let joined = s.is_empty() || (item && last_item);
+        if !joined {
             s.push('\n');
         }
         s += &fill(&p.text, &values);

@@ -231,38 +231,163 @@ impl SpecimenWiring {
     }
 }
 
+/// The master's state between communication points: the started instances,
+/// their value references and the buffers of one exchange (nothing is
+/// allocated per step). [`simulate`] records with it; the benchmarks time it.
+pub struct Stepper<'a> {
+    pub plant: Instance,
+    pub ctrl: Instance,
+    pub spec: Option<Instance>,
+    kind: MasterKind,
+    h: f64,
+    reference: Option<(&'a [f64], f64)>,
+    n_sens: usize,
+    p_out: Vec<u32>,
+    p_in: [u32; 1],
+    c_in: Vec<u32>,
+    c_ref: [u32; 1],
+    c_out: Vec<u32>,
+    wiring: SpecimenWiring,
+    /// The recorded outputs at the last exchange: plant, controller, specimen.
+    pub y_p: Vec<f64>,
+    pub y_c: Vec<f64>,
+    pub y_s: Vec<f64>,
+    early: Vec<f64>,
+    late: Vec<f64>,
+    again: Vec<f64>,
+    /// The recorded names, as [`recorded`] gives them.
+    pub names: (Vec<&'static str>, Vec<&'static str>, Vec<&'static str>),
+}
+
+fn gather(from: &[f64], at: &[usize], to: &mut [f64]) {
+    at.iter().zip(to.iter_mut()).for_each(|(&i, y)| *y = from[i]);
+}
+
+impl<'a> Stepper<'a> {
+    /// Instantiates and initializes the FMUs of `s` (parameters set), ready for the exchange at t_0.
+    pub fn new(s: &Setup<'a>) -> Result<Stepper<'a>> {
+        let stop = s.steps as f64 * s.h;
+        let plant = start(s.plant, &format!("plant[{}]", s.label), s.plant_params, stop, s.trace)?;
+        let ctrl = start(s.controller, &format!("controller[{}]", s.label), s.controller_params, stop, s.trace)?;
+        let spec = match s.specimen {
+            Some((f, params)) => Some(start(f, &format!("specimen[{}]", s.label), params, stop, s.trace)?),
+            None => None,
+        };
+        let names = recorded(spec.is_some())?;
+        let sensors = coupling::sensors()?;
+        let c_in = s.controller.vrs(&sensors.iter().map(|&(_, i)| i).collect::<Vec<_>>())?;
+        let wiring = match s.specimen {
+            Some((f, _)) => SpecimenWiring::new(s.plant, f, &names.0)?,
+            None => SpecimenWiring::default(),
+        };
+        Ok(Stepper {
+            kind: s.kind,
+            h: s.h,
+            reference: s.reference,
+            n_sens: sensors.len(),
+            p_out: s.plant.vrs(&names.0)?,
+            p_in: [s.plant.vr(coupling::command()?.1)?],
+            c_in,
+            c_ref: [s.controller.vr("acceleration_reference")?],
+            c_out: s.controller.vrs(&names.1)?,
+            y_p: vec![0.0; names.0.len()],
+            y_c: vec![0.0; names.1.len()],
+            y_s: vec![0.0; names.2.len()],
+            early: vec![0.0; wiring.early.len()],
+            late: vec![0.0; wiring.late.len()],
+            again: vec![0.0; wiring.again.len()],
+            wiring,
+            names,
+            plant,
+            ctrl,
+            spec,
+        })
+    }
+
+    /// The exchange at t_n = n·h: every connection made, the recorded outputs in `y_*`.
+    pub fn exchange(&mut self, n: usize) -> Result<()> {
+        let t = n as f64 * self.h;
+        let (plant, ctrl, w, ns) = (&self.plant, &self.ctrl, &self.wiring, self.n_sens);
+        let (y_p, y_c, y_s) = (&mut self.y_p, &mut self.y_c, &mut self.y_s);
+        if let Some((r, ts)) = self.reference {
+            let a = r.get((t / ts).round() as usize).copied().unwrap_or(0.0);
+            ctrl.set_real(&self.c_ref, &[a])?;
+        }
+        match (self.kind, &self.spec) {
+            (MasterKind::GaussSeidel, None) => {
+                plant.get_real(&self.p_out, y_p)?;
+                ctrl.set_real(&self.c_in, &y_p[..ns])?;
+                ctrl.get_real(&self.c_out, y_c)?;
+                plant.set_real(&self.p_in, &y_c[..1])?;
+            }
+            (MasterKind::Jacobi, None) => {
+                plant.get_real(&self.p_out, y_p)?;
+                ctrl.get_real(&self.c_out, y_c)?;
+                ctrl.set_real(&self.c_in, &y_p[..ns])?;
+                plant.set_real(&self.p_in, &y_c[..1])?;
+            }
+            (MasterKind::GaussSeidel, Some(sp)) => {
+                plant.get_real(&self.p_out, y_p)?;
+                gather(y_p, &w.early, &mut self.early);
+                sp.set_real(&w.early_vrs, &self.early)?;
+                sp.get_real(&w.s_out, y_s)?;
+                plant.set_real(&w.force_vrs, y_s)?;
+                // These depend directly on the force just set.
+                plant.get_real(&w.again_vrs, &mut self.again)?;
+                w.again.iter().zip(&self.again).for_each(|(&i, &y)| y_p[i] = y);
+                gather(y_p, &w.late, &mut self.late);
+                sp.set_real(&w.late_vrs, &self.late)?;
+                ctrl.set_real(&self.c_in, &y_p[..ns])?;
+                ctrl.get_real(&self.c_out, y_c)?;
+                plant.set_real(&self.p_in, &y_c[..1])?;
+            }
+            (MasterKind::Jacobi, Some(sp)) => {
+                plant.get_real(&self.p_out, y_p)?;
+                ctrl.get_real(&self.c_out, y_c)?;
+                sp.get_real(&w.s_out, y_s)?;
+                gather(y_p, &w.early, &mut self.early);
+                gather(y_p, &w.late, &mut self.late);
+                sp.set_real(&w.early_vrs, &self.early)?;
+                sp.set_real(&w.late_vrs, &self.late)?;
+                plant.set_real(&w.force_vrs, y_s)?;
+                ctrl.set_real(&self.c_in, &y_p[..ns])?;
+                plant.set_real(&self.p_in, &y_c[..1])?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Every FMU's doStep from t_n = n·h to t_{n+1} (plant, controller,
+    /// specimen); `of` is the run's number of steps, for the messages.
+    pub fn do_step(&self, n: usize, of: usize) -> Result<()> {
+        let t = n as f64 * self.h;
+        self.plant.do_step(t, self.h).with_context(|| format!("step {n} of {of}"))?;
+        self.ctrl.do_step(t, self.h).with_context(|| format!("step {n} of {of}"))?;
+        if let Some(sp) = &self.spec {
+            sp.do_step(t, self.h).with_context(|| format!("specimen, step {n} of {of}"))?;
+        }
+        Ok(())
+    }
+
+    /// Terminates the instances and returns the warnings they logged.
+    pub fn finish(self) -> Result<Vec<String>> {
+        self.plant.terminate()?;
+        self.ctrl.terminate()?;
+        if let Some(sp) = &self.spec {
+            sp.terminate()?;
+        }
+        let spec = self.spec.iter().flat_map(|sp| sp.warnings());
+        Ok(self.plant.warnings().into_iter().chain(self.ctrl.warnings()).chain(spec).collect())
+    }
+}
+
 /// Runs the co-simulation. `progress` is told how many steps were done, in chunks.
 pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
-    let stop = s.steps as f64 * s.h;
-    let plant = start(s.plant, &format!("plant[{}]", s.label), s.plant_params, stop, s.trace)?;
-    let ctrl = start(s.controller, &format!("controller[{}]", s.label), s.controller_params, stop, s.trace)?;
-    let spec = match s.specimen {
-        Some((f, params)) => Some(start(f, &format!("specimen[{}]", s.label), params, stop, s.trace)?),
-        None => None,
-    };
-    let settings = read_back((s.plant, &plant), (s.controller, &ctrl))?;
-
-    // Value references once, buffers once: the loop below allocates nothing.
-    let (plant_names, ctrl_names, spec_names) = recorded(spec.is_some())?;
-    let sensors = coupling::sensors()?;
-    let n_sens = sensors.len();
-    let p_out = s.plant.vrs(&plant_names)?;
-    let p_in = [s.plant.vr(coupling::command()?.1)?];
-    let c_in = s.controller.vrs(&sensors.iter().map(|&(_, i)| i).collect::<Vec<_>>())?;
-    let c_ref = [s.controller.vr("acceleration_reference")?];
-    let c_out = s.controller.vrs(&ctrl_names)?;
-    let (mut y_p, mut y_c, mut y_s) = (vec![0.0; p_out.len()], vec![0.0; c_out.len()], vec![0.0; spec_names.len()]);
-    let wiring = match s.specimen {
-        Some((f, _)) => SpecimenWiring::new(s.plant, f, &plant_names)?,
-        None => SpecimenWiring::default(),
-    };
-    let (mut early, mut late, mut again) =
-        (vec![0.0; wiring.early.len()], vec![0.0; wiring.late.len()], vec![0.0; wiring.again.len()]);
-    let gather =
-        |from: &[f64], at: &[usize], to: &mut [f64]| at.iter().zip(to.iter_mut()).for_each(|(&i, y)| *y = from[i]);
-
+    let mut st = Stepper::new(s)?;
+    let settings = read_back((s.plant, &st.plant), (s.controller, &st.ctrl))?;
     let rows = s.steps + 1;
     let mut time = Vec::with_capacity(rows);
+    let (plant_names, ctrl_names, spec_names) = &st.names;
     let mut columns: Vec<Column> = plant_names
         .iter()
         .map(|n| format!("plant.{n}"))
@@ -274,62 +399,13 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
     const CHUNK: usize = 4096;
     let began = Instant::now();
     for n in 0..=s.steps {
-        let t = n as f64 * s.h;
-        if let Some((r, ts)) = s.reference {
-            let a = r.get((t / ts).round() as usize).copied().unwrap_or(0.0);
-            ctrl.set_real(&c_ref, &[a])?;
-        }
-        match (s.kind, &spec) {
-            (MasterKind::GaussSeidel, None) => {
-                plant.get_real(&p_out, &mut y_p)?;
-                ctrl.set_real(&c_in, &y_p[..n_sens])?;
-                ctrl.get_real(&c_out, &mut y_c)?;
-                plant.set_real(&p_in, &y_c[..1])?;
-            }
-            (MasterKind::Jacobi, None) => {
-                plant.get_real(&p_out, &mut y_p)?;
-                ctrl.get_real(&c_out, &mut y_c)?;
-                ctrl.set_real(&c_in, &y_p[..n_sens])?;
-                plant.set_real(&p_in, &y_c[..1])?;
-            }
-            (MasterKind::GaussSeidel, Some(sp)) => {
-                plant.get_real(&p_out, &mut y_p)?;
-                gather(&y_p, &wiring.early, &mut early);
-                sp.set_real(&wiring.early_vrs, &early)?;
-                sp.get_real(&wiring.s_out, &mut y_s)?;
-                plant.set_real(&wiring.force_vrs, &y_s)?;
-                // These depend directly on the force just set.
-                plant.get_real(&wiring.again_vrs, &mut again)?;
-                wiring.again.iter().zip(&again).for_each(|(&i, &y)| y_p[i] = y);
-                gather(&y_p, &wiring.late, &mut late);
-                sp.set_real(&wiring.late_vrs, &late)?;
-                ctrl.set_real(&c_in, &y_p[..n_sens])?;
-                ctrl.get_real(&c_out, &mut y_c)?;
-                plant.set_real(&p_in, &y_c[..1])?;
-            }
-            (MasterKind::Jacobi, Some(sp)) => {
-                plant.get_real(&p_out, &mut y_p)?;
-                ctrl.get_real(&c_out, &mut y_c)?;
-                sp.get_real(&wiring.s_out, &mut y_s)?;
-                gather(&y_p, &wiring.early, &mut early);
-                gather(&y_p, &wiring.late, &mut late);
-                sp.set_real(&wiring.early_vrs, &early)?;
-                sp.set_real(&wiring.late_vrs, &late)?;
-                plant.set_real(&wiring.force_vrs, &y_s)?;
-                ctrl.set_real(&c_in, &y_p[..n_sens])?;
-                plant.set_real(&p_in, &y_c[..1])?;
-            }
-        }
-        time.push(t);
-        for (c, &v) in columns.iter_mut().zip(y_p.iter().chain(y_c.iter()).chain(y_s.iter())) {
+        st.exchange(n)?;
+        time.push(n as f64 * s.h);
+        for (c, &v) in columns.iter_mut().zip(st.y_p.iter().chain(st.y_c.iter()).chain(st.y_s.iter())) {
             c.values.push(v);
         }
         if n < s.steps {
-            plant.do_step(t, s.h).with_context(|| format!("step {n} of {}", s.steps))?;
-            ctrl.do_step(t, s.h).with_context(|| format!("step {n} of {}", s.steps))?;
-            if let Some(sp) = &spec {
-                sp.do_step(t, s.h).with_context(|| format!("specimen, step {n} of {}", s.steps))?;
-            }
+            st.do_step(n, s.steps)?;
         }
         if n % CHUNK == CHUNK - 1 {
             progress(CHUNK as u64);
@@ -337,12 +413,6 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
     }
     progress((rows % CHUNK) as u64);
     let wall = began.elapsed();
-    plant.terminate()?;
-    ctrl.terminate()?;
-    if let Some(sp) = &spec {
-        sp.terminate()?;
-    }
-    let warnings =
-        plant.warnings().into_iter().chain(ctrl.warnings()).chain(spec.iter().flat_map(|sp| sp.warnings())).collect();
+    let warnings = st.finish()?;
     Ok(Recording { time, columns, warnings, wall, settings })
 }

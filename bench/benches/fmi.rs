@@ -6,7 +6,7 @@
 //! benchmarks run in windows of at most 40 s of simulated time, rewound with
 //! fmi2SetFMUstate (not timed), so the built-in reference never runs out.
 
-use bench::{ClosedLoop, Scenario, Specimen};
+use bench::{ClosedLoop, RunnerMaster, Scenario, Specimen};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
 
@@ -94,6 +94,13 @@ fn closed_loop(c: &mut Criterion) {
         b.iter_custom(|n| lp.time(n, ClosedLoop::gauss_seidel_recording))
     });
     lp.check().unwrap();
+    // The runner's own master over the same FMUs (what `shaketable run` costs per step).
+    for sc in [Scenario::new(Specimen::Linear6_6, true), Scenario::new(Specimen::None, false)] {
+        let m = RunnerMaster::new(&sc).unwrap_or_else(|e| panic!("{}: {e}", sc.name()));
+        g.bench_with_input(BenchmarkId::new("runner_master", sc.name()), &(), |b, _| {
+            b.iter_custom(|n| m.time(n).unwrap_or_else(|e| panic!("{}: {e}", sc.name())))
+        });
+    }
     g.finish();
 }
 

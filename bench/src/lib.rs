@@ -646,3 +646,79 @@ pub fn record(s: Specimen, dob: bool) -> Recording {
     }
     rec
 }
+
+/// The runner's own master (`shaketable::master::Stepper`, as `shaketable run`
+/// drives the packaged FMUs: every recorded output exchanged, the load cell
+/// connected, errors checked at every call), Gauss–Seidel on the built-in
+/// reference.
+pub struct RunnerMaster {
+    plant: shaketable::fmu::Fmu,
+    controller: shaketable::fmu::Fmu,
+    plant_params: Vec<(u32, shaketable::fmu::Value)>,
+    controller_params: Vec<(u32, shaketable::fmu::Value)>,
+}
+
+impl RunnerMaster {
+    /// Loads the packaged FMUs and types the scenario's parameters against them.
+    pub fn new(sc: &Scenario) -> Result<RunnerMaster, String> {
+        use shaketable::fmu::{Fmu, Value as V};
+        let load = |name: &str| Fmu::load(&packaging::import::fmu_path(name)?).map_err(|e| format!("{e:#}"));
+        let (plant, controller) = (load("ShakingTable")?, load("DobController")?);
+        let typed = |f: &Fmu, name: &str, v: Value| -> Result<(u32, V), String> {
+            let v = match v {
+                Value::Real(x) => V::Real(x),
+                Value::Integer(i) => V::Integer(i),
+                Value::Boolean(b) => V::Boolean(b),
+            };
+            Ok((f.vr(name).map_err(|e| format!("{e:#}"))?, v))
+        };
+        let mut plant_params = Vec::new();
+        let mut controller_params = vec![typed(&controller, "dob_enabled", Value::Boolean(sc.dob))?];
+        for (name, v) in sc.specimen.plant_params() {
+            plant_params.push(typed(&plant, name, v)?);
+        }
+        for &(which, name, v) in &sc.extra {
+            match which {
+                "plant" => plant_params.push(typed(&plant, name, v)?),
+                _ => controller_params.push(typed(&controller, name, v)?),
+            }
+        }
+        Ok(RunnerMaster { plant, controller, plant_params, controller_params })
+    }
+
+    /// The time of `iters` communication steps (exchange and doSteps), run in
+    /// windows of [`WINDOW`] steps from t = 0; starting a window
+    /// (instantiation, initialization) is not timed.
+    pub fn time(&self, iters: u64) -> Result<std::time::Duration, String> {
+        use shaketable::master::{MasterKind, Setup, Stepper};
+        let setup = Setup {
+            plant: &self.plant,
+            controller: &self.controller,
+            plant_params: &self.plant_params,
+            controller_params: &self.controller_params,
+            specimen: None,
+            h: H,
+            steps: WINDOW as usize,
+            kind: MasterKind::GaussSeidel,
+            reference: None,
+            trace: false,
+            label: "bench",
+        };
+        let e = |e: anyhow::Error| format!("{e:#}");
+        let (mut spent, mut left) = (std::time::Duration::ZERO, iters);
+        while left > 0 {
+            let mut st = Stepper::new(&setup).map_err(e)?;
+            let k = left.min(WINDOW) as usize;
+            let began = std::time::Instant::now();
+            for n in 0..k {
+                st.exchange(n).map_err(e)?;
+                st.do_step(n, WINDOW as usize).map_err(e)?;
+            }
+            spent += began.elapsed();
+            std::hint::black_box(&st.y_p);
+            st.finish().map_err(e)?;
+            left -= k as u64;
+        }
+        Ok(spent)
+    }
+}

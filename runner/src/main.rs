@@ -1,29 +1,7 @@
-//! `shaketable`: runs the shaking-table FMUs (`target/fmu/ShakingTable.fmu`
-//! and `DobController.fmu`) through an FMI 2.0 co-simulation master and
-//! reproduces the experiments of Iwasaki et al. (IFAC 2005).
-//!
-//! The FMUs are loaded as any master loads them (unzip, modelDescription.xml,
-//! shared library, variables by name); the model crates are not linked.
-//!
-//! Call chain: main (CLI) → batch (threads, one scenario each) → master (the
-//! step loop) → fmu (fmi-rs) → the FMUs; then metrics/spectra → csv, report,
-//! plots.
+//! `shaketable`, the command line: parses the arguments and calls the
+//! library (`src/lib.rs`), which holds the master, the batch and the reports.
 
-mod batch;
-mod calibrate;
-mod csv;
-mod fmu;
-mod identify;
-mod label;
-mod master;
-mod metrics;
-mod packaging;
-mod pilot;
-mod plots;
-mod reference;
-mod report;
-mod scenario;
-mod spectra;
+use shaketable::{batch, calibrate, fmu, master, packaging, pilot, plots, reference, report, scenario, summary};
 
 use anyhow::{Context, Result};
 use batch::{Baselines, Batch};
@@ -341,15 +319,17 @@ fn batch_command(
         specimen,
         reference: reference_text,
         wall: began.elapsed(),
+        narratives: &file.narratives,
     };
-    let figures = if run.is_none() { plots::write_all(&out_dir, &results)? } else { vec![] };
+    let sum = summary::Summary::new(&results, plant);
+    let figures = if run.is_none() { plots::write_all(&out_dir, &results, &sum)? } else { vec![] };
     info.wall = began.elapsed();
-    let json = serde_json::to_string_pretty(&report::metrics_json(&results, &info))?;
+    let json = serde_json::to_string_pretty(&report::metrics_json(&results, &sum, &info))?;
     write_file(&out_dir.join("metrics.json"), &json)?;
     if run.is_none() {
-        write_file(&out_dir.join("report.md"), &report::report_md(&results, &info, &figures))?;
+        write_file(&out_dir.join("report.md"), &report::report_md(&results, &sum, &info, &figures))?;
     }
-    print!("{}", report::summary(&results));
+    print!("{}", report::summary(&results, &sum));
     for o in &results.outcomes {
         for w in &o.rec.warnings {
             eprintln!("shaketable: warning: {}: {w}", o.scenario.name);

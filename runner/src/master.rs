@@ -1,12 +1,11 @@
 //! The co-simulation master: two FMUs, five connections, a fixed
 //! communication step h, and t = n·h at every point (never accumulated).
 //!
-//! Connections (plant → controller, and back):
-//!   plant.piston_displacement       → controller.piston_displacement
-//!   plant.table_acceleration_sensor → controller.table_acceleration
-//!   plant.cylinder_pressure         → controller.cylinder_pressure
-//!   plant.specimen_force_sensor     → controller.specimen_force_measured
-//!   controller.valve_command        → plant.valve_command
+//! The connections are those of the SSP system structure
+//! `ssp/ThreeFmu/SystemStructure.ssd` ([`crate::coupling`]): today
+//! plant.piston_displacement, table_acceleration_sensor, cylinder_pressure
+//! and specimen_force_sensor → the controller's sensor inputs, and
+//! controller.valve_command → plant.valve_command.
 //!
 //! The load cell's reading is always connected; only `compensator = load_cell`
 //! uses it, so the other compensators run exactly as without it.
@@ -24,15 +23,13 @@
 //! every point: it is the test's input, known at t_n, not a coupling signal.
 //!
 //! Optionally a third FMU, the specimen (`Specimen.fmu`; the plant then has
-//! `specimen_model = external`), with four more connections:
-//!   plant.table_displacement  → specimen.table_displacement
-//!   plant.table_velocity      → specimen.table_velocity
-//!   plant.table_acceleration  → specimen.table_acceleration
-//!   specimen.base_force       → plant.specimen_force_external
-//! `base_force` depends only on the table's displacement and velocity, while
-//! the plant's `table_acceleration`, `table_acceleration_sensor`,
-//! `specimen_force` and `specimen_force_sensor` depend directly on
-//! `specimen_force_external`. Gauss–Seidel
+//! `specimen_model = external`), with the SSD's four more connections: the
+//! table's displacement, velocity and acceleration to the specimen, its
+//! `base_force` to plant.specimen_force_external. `base_force` depends only
+//! on the table's displacement and velocity, while the plant outputs whose
+//! ModelStructure says they depend directly on `specimen_force_external`
+//! (the acceleration, its sensor, the force and the load cell) are read again
+//! once it is set. Gauss–Seidel
 //! at t_n: plant outputs → specimen displacement, velocity → specimen
 //! base_force → plant force; plant acceleration, sensors and force again →
 //! specimen acceleration; then the controller as above; step plant,
@@ -40,8 +37,9 @@
 //! every input, then step all three. The force is held over each step either
 //! way (explicit coupling: a splitting error of order h).
 
+use crate::coupling::{self, Side};
 use crate::fmu::{Fmu, Instance, Value};
-use anyhow::{Context, Result};
+use anyhow::{anyhow, Context, Result};
 use clap::ValueEnum;
 use serde::{Deserialize, Serialize};
 use std::time::{Duration, Instant};
@@ -62,26 +60,33 @@ impl MasterKind {
     }
 }
 
-/// Plant outputs read at every point; the first four feed the controller.
-pub const PLANT_OUTPUTS: [&str; 7] = [
-    "piston_displacement",
-    "table_acceleration_sensor",
-    "cylinder_pressure",
-    "specimen_force_sensor",
-    "table_acceleration",
-    "specimen_force",
-    "table_displacement",
-];
-/// Extra plant output read when a specimen FMU is connected.
-pub const PLANT_VELOCITY: &str = "table_velocity";
-/// Specimen outputs read at every point; the first feeds the plant.
-pub const SPECIMEN_OUTPUTS: [&str; 1] = ["base_force"];
-/// Controller inputs, fed from `PLANT_OUTPUTS[0..4]` in this order.
-pub const CONTROLLER_INPUTS: [&str; 4] =
-    ["piston_displacement", "table_acceleration", "cylinder_pressure", "specimen_force_measured"];
-/// Controller outputs read at every point; the first feeds the plant.
-pub const CONTROLLER_OUTPUTS: [&str; 5] =
-    ["valve_command", "displacement_reference", "disturbance_estimate", "dob_command", "acceleration_reference_used"];
+/// Plant outputs recorded besides those the other FMUs take (the sensors,
+/// and with a specimen FMU its table motion), in the recorded order.
+pub const PLANT_RECORDED: [&str; 3] = ["table_acceleration", "specimen_force", "table_displacement"];
+/// Controller outputs recorded besides the command the plant takes.
+pub const CONTROLLER_RECORDED: [&str; 4] =
+    ["displacement_reference", "disturbance_estimate", "dob_command", "acceleration_reference_used"];
+
+/// The recorded names, in column order: `(plant, controller, specimen)`.
+/// The plant's sensors come first (in the order of the connections, so one
+/// slice feeds the controller), the controller's command first; with a
+/// specimen, the plant outputs it takes that are not yet recorded follow.
+pub fn recorded(with_specimen: bool) -> Result<(Vec<&'static str>, Vec<&'static str>, Vec<&'static str>)> {
+    let mut plant: Vec<&str> = coupling::sensors()?.into_iter().map(|(o, _)| o).collect();
+    plant.extend(PLANT_RECORDED);
+    let mut specimen = Vec::new();
+    if with_specimen {
+        for (o, _) in coupling::between(Side::Plant, Side::Specimen)? {
+            if !plant.contains(&o) {
+                plant.push(o);
+            }
+        }
+        specimen = coupling::between(Side::Specimen, Side::Plant)?.into_iter().map(|(o, _)| o).collect();
+    }
+    let mut controller = vec![coupling::command()?.0];
+    controller.extend(CONTROLLER_RECORDED);
+    Ok((plant, controller, specimen))
+}
 
 /// What one run needs: the FMUs, the typed parameter values to set before
 /// initialization, and the time grid.
@@ -174,117 +179,233 @@ fn start(fmu: &Fmu, name: &str, params: &[(u32, Value)], stop: f64, trace: bool)
     Ok(inst)
 }
 
+/// The specimen FMU's connections, resolved once: the plant outputs it takes
+/// (`early` before its force is known, `late` after: those that depend
+/// directly on the force), the plant inputs its outputs feed, and the plant
+/// outputs read again once the force is set. Indices are into the plant's
+/// recorded outputs.
+#[derive(Default)]
+struct SpecimenWiring {
+    early: Vec<usize>,
+    early_vrs: Vec<u32>,
+    late: Vec<usize>,
+    late_vrs: Vec<u32>,
+    s_out: Vec<u32>,
+    force_vrs: Vec<u32>,
+    again: Vec<usize>,
+    again_vrs: Vec<u32>,
+}
+
+impl SpecimenWiring {
+    fn new(plant: &Fmu, specimen: &Fmu, plant_names: &[&str]) -> Result<SpecimenWiring> {
+        let from_specimen = coupling::between(Side::Specimen, Side::Plant)?;
+        let fed = |output: &str| -> Result<bool> {
+            for &(_, input) in &from_specimen {
+                if plant.depends_on(output, input)? {
+                    return Ok(true);
+                }
+            }
+            Ok(false)
+        };
+        let index = |name: &str| {
+            plant_names.iter().position(|&n| n == name).ok_or_else(|| anyhow!("master: plant.{name} is not recorded"))
+        };
+        let mut w = SpecimenWiring::default();
+        for (output, input) in coupling::between(Side::Plant, Side::Specimen)? {
+            let (at, vrs) =
+                if fed(output)? { (&mut w.late, &mut w.late_vrs) } else { (&mut w.early, &mut w.early_vrs) };
+            at.push(index(output)?);
+            vrs.push(specimen.vr(input)?);
+        }
+        for &(output, input) in &from_specimen {
+            w.s_out.push(specimen.vr(output)?);
+            w.force_vrs.push(plant.vr(input)?);
+        }
+        for (i, &name) in plant_names.iter().enumerate() {
+            if fed(name)? {
+                w.again.push(i);
+                w.again_vrs.push(plant.vr(name)?);
+            }
+        }
+        Ok(w)
+    }
+}
+
+/// The master's state between communication points: the started instances,
+/// their value references and the buffers of one exchange (nothing is
+/// allocated per step). [`simulate`] records with it; the benchmarks time it.
+pub struct Stepper<'a> {
+    pub plant: Instance,
+    pub ctrl: Instance,
+    pub spec: Option<Instance>,
+    kind: MasterKind,
+    h: f64,
+    reference: Option<(&'a [f64], f64)>,
+    n_sens: usize,
+    p_out: Vec<u32>,
+    p_in: [u32; 1],
+    c_in: Vec<u32>,
+    c_ref: [u32; 1],
+    c_out: Vec<u32>,
+    wiring: SpecimenWiring,
+    /// The recorded outputs at the last exchange: plant, controller, specimen.
+    pub y_p: Vec<f64>,
+    pub y_c: Vec<f64>,
+    pub y_s: Vec<f64>,
+    early: Vec<f64>,
+    late: Vec<f64>,
+    again: Vec<f64>,
+    /// The recorded names, as [`recorded`] gives them.
+    pub names: (Vec<&'static str>, Vec<&'static str>, Vec<&'static str>),
+}
+
+fn gather(from: &[f64], at: &[usize], to: &mut [f64]) {
+    at.iter().zip(to.iter_mut()).for_each(|(&i, y)| *y = from[i]);
+}
+
+impl<'a> Stepper<'a> {
+    /// Instantiates and initializes the FMUs of `s` (parameters set), ready for the exchange at t_0.
+    pub fn new(s: &Setup<'a>) -> Result<Stepper<'a>> {
+        let stop = s.steps as f64 * s.h;
+        let plant = start(s.plant, &format!("plant[{}]", s.label), s.plant_params, stop, s.trace)?;
+        let ctrl = start(s.controller, &format!("controller[{}]", s.label), s.controller_params, stop, s.trace)?;
+        let spec = match s.specimen {
+            Some((f, params)) => Some(start(f, &format!("specimen[{}]", s.label), params, stop, s.trace)?),
+            None => None,
+        };
+        let names = recorded(spec.is_some())?;
+        let sensors = coupling::sensors()?;
+        let c_in = s.controller.vrs(&sensors.iter().map(|&(_, i)| i).collect::<Vec<_>>())?;
+        let wiring = match s.specimen {
+            Some((f, _)) => SpecimenWiring::new(s.plant, f, &names.0)?,
+            None => SpecimenWiring::default(),
+        };
+        Ok(Stepper {
+            kind: s.kind,
+            h: s.h,
+            reference: s.reference,
+            n_sens: sensors.len(),
+            p_out: s.plant.vrs(&names.0)?,
+            p_in: [s.plant.vr(coupling::command()?.1)?],
+            c_in,
+            c_ref: [s.controller.vr("acceleration_reference")?],
+            c_out: s.controller.vrs(&names.1)?,
+            y_p: vec![0.0; names.0.len()],
+            y_c: vec![0.0; names.1.len()],
+            y_s: vec![0.0; names.2.len()],
+            early: vec![0.0; wiring.early.len()],
+            late: vec![0.0; wiring.late.len()],
+            again: vec![0.0; wiring.again.len()],
+            wiring,
+            names,
+            plant,
+            ctrl,
+            spec,
+        })
+    }
+
+    /// The exchange at t_n = n·h: every connection made, the recorded outputs in `y_*`.
+    pub fn exchange(&mut self, n: usize) -> Result<()> {
+        let t = n as f64 * self.h;
+        let (plant, ctrl, w, ns) = (&self.plant, &self.ctrl, &self.wiring, self.n_sens);
+        let (y_p, y_c, y_s) = (&mut self.y_p, &mut self.y_c, &mut self.y_s);
+        if let Some((r, ts)) = self.reference {
+            let a = r.get((t / ts).round() as usize).copied().unwrap_or(0.0);
+            ctrl.set_real(&self.c_ref, &[a])?;
+        }
+        match (self.kind, &self.spec) {
+            (MasterKind::GaussSeidel, None) => {
+                plant.get_real(&self.p_out, y_p)?;
+                ctrl.set_real(&self.c_in, &y_p[..ns])?;
+                ctrl.get_real(&self.c_out, y_c)?;
+                plant.set_real(&self.p_in, &y_c[..1])?;
+            }
+            (MasterKind::Jacobi, None) => {
+                plant.get_real(&self.p_out, y_p)?;
+                ctrl.get_real(&self.c_out, y_c)?;
+                ctrl.set_real(&self.c_in, &y_p[..ns])?;
+                plant.set_real(&self.p_in, &y_c[..1])?;
+            }
+            (MasterKind::GaussSeidel, Some(sp)) => {
+                plant.get_real(&self.p_out, y_p)?;
+                gather(y_p, &w.early, &mut self.early);
+                sp.set_real(&w.early_vrs, &self.early)?;
+                sp.get_real(&w.s_out, y_s)?;
+                plant.set_real(&w.force_vrs, y_s)?;
+                // These depend directly on the force just set.
+                plant.get_real(&w.again_vrs, &mut self.again)?;
+                w.again.iter().zip(&self.again).for_each(|(&i, &y)| y_p[i] = y);
+                gather(y_p, &w.late, &mut self.late);
+                sp.set_real(&w.late_vrs, &self.late)?;
+                ctrl.set_real(&self.c_in, &y_p[..ns])?;
+                ctrl.get_real(&self.c_out, y_c)?;
+                plant.set_real(&self.p_in, &y_c[..1])?;
+            }
+            (MasterKind::Jacobi, Some(sp)) => {
+                plant.get_real(&self.p_out, y_p)?;
+                ctrl.get_real(&self.c_out, y_c)?;
+                sp.get_real(&w.s_out, y_s)?;
+                gather(y_p, &w.early, &mut self.early);
+                gather(y_p, &w.late, &mut self.late);
+                sp.set_real(&w.early_vrs, &self.early)?;
+                sp.set_real(&w.late_vrs, &self.late)?;
+                plant.set_real(&w.force_vrs, y_s)?;
+                ctrl.set_real(&self.c_in, &y_p[..ns])?;
+                plant.set_real(&self.p_in, &y_c[..1])?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Every FMU's doStep from t_n = n·h to t_{n+1} (plant, controller,
+    /// specimen); `of` is the run's number of steps, for the messages.
+    pub fn do_step(&self, n: usize, of: usize) -> Result<()> {
+        let t = n as f64 * self.h;
+        self.plant.do_step(t, self.h).with_context(|| format!("step {n} of {of}"))?;
+        self.ctrl.do_step(t, self.h).with_context(|| format!("step {n} of {of}"))?;
+        if let Some(sp) = &self.spec {
+            sp.do_step(t, self.h).with_context(|| format!("specimen, step {n} of {of}"))?;
+        }
+        Ok(())
+    }
+
+    /// Terminates the instances and returns the warnings they logged.
+    pub fn finish(self) -> Result<Vec<String>> {
+        self.plant.terminate()?;
+        self.ctrl.terminate()?;
+        if let Some(sp) = &self.spec {
+            sp.terminate()?;
+        }
+        let spec = self.spec.iter().flat_map(|sp| sp.warnings());
+        Ok(self.plant.warnings().into_iter().chain(self.ctrl.warnings()).chain(spec).collect())
+    }
+}
+
 /// Runs the co-simulation. `progress` is told how many steps were done, in chunks.
 pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
-    let stop = s.steps as f64 * s.h;
-    let plant = start(s.plant, &format!("plant[{}]", s.label), s.plant_params, stop, s.trace)?;
-    let ctrl = start(s.controller, &format!("controller[{}]", s.label), s.controller_params, stop, s.trace)?;
-    let spec = match s.specimen {
-        Some((f, params)) => Some(start(f, &format!("specimen[{}]", s.label), params, stop, s.trace)?),
-        None => None,
-    };
-    let settings = read_back((s.plant, &plant), (s.controller, &ctrl))?;
-
-    // Value references once, buffers once: the loop below allocates nothing.
-    let mut plant_names: Vec<&str> = PLANT_OUTPUTS.to_vec();
-    if spec.is_some() {
-        plant_names.push(PLANT_VELOCITY); // index 7, after table_displacement (6)
-    }
-    let n_p = plant_names.len();
-    let p_out = s.plant.vrs(&plant_names)?;
-    let p_in = [s.plant.vr("valve_command")?];
-    let c_in = s.controller.vrs(&CONTROLLER_INPUTS)?;
-    let c_ref = [s.controller.vr("acceleration_reference")?];
-    let c_out = s.controller.vrs(&CONTROLLER_OUTPUTS)?;
-    let mut y_p = [0.0; PLANT_OUTPUTS.len() + 1];
-    let mut y_c = [0.0; CONTROLLER_OUTPUTS.len()];
-    let mut y_s = [0.0; SPECIMEN_OUTPUTS.len()];
-    // The specimen's connections, when there is one (else unused).
-    let (s_pos, s_acc, s_out, p_force, p_sensor, p_acc_force) = match s.specimen {
-        Some((f, _)) => (
-            f.vrs(&["table_displacement", "table_velocity"])?,
-            [f.vr("table_acceleration")?],
-            f.vrs(&SPECIMEN_OUTPUTS)?,
-            [s.plant.vr("specimen_force_external")?],
-            [s.plant.vr("table_acceleration_sensor")?],
-            s.plant.vrs(&["specimen_force_sensor", "table_acceleration", "specimen_force"])?,
-        ),
-        None => (vec![], [0], vec![], [0], [0], vec![]),
-    };
-    // y_p holds PLANT_OUTPUTS in order: [1] sensor, [3] load cell, [4] acceleration,
-    // [5] force, [6] displacement, [7] velocity; the specimen's inputs are [6..8] and [4].
-    debug_assert_eq!(&PLANT_OUTPUTS[1], &"table_acceleration_sensor");
-    debug_assert_eq!(
-        &PLANT_OUTPUTS[3..7],
-        &["specimen_force_sensor", "table_acceleration", "specimen_force", "table_displacement"]
-    );
-
+    let mut st = Stepper::new(s)?;
+    let settings = read_back((s.plant, &st.plant), (s.controller, &st.ctrl))?;
     let rows = s.steps + 1;
     let mut time = Vec::with_capacity(rows);
+    let (plant_names, ctrl_names, spec_names) = &st.names;
     let mut columns: Vec<Column> = plant_names
         .iter()
         .map(|n| format!("plant.{n}"))
-        .chain(CONTROLLER_OUTPUTS.iter().map(|n| format!("controller.{n}")))
-        .chain(SPECIMEN_OUTPUTS.iter().filter(|_| spec.is_some()).map(|n| format!("specimen.{n}")))
+        .chain(ctrl_names.iter().map(|n| format!("controller.{n}")))
+        .chain(spec_names.iter().map(|n| format!("specimen.{n}")))
         .map(|name| Column { name, values: Vec::with_capacity(rows) })
         .collect();
-    let n_s = if spec.is_some() { y_s.len() } else { 0 };
 
     const CHUNK: usize = 4096;
     let began = Instant::now();
     for n in 0..=s.steps {
-        let t = n as f64 * s.h;
-        if let Some((r, ts)) = s.reference {
-            let a = r.get((t / ts).round() as usize).copied().unwrap_or(0.0);
-            ctrl.set_real(&c_ref, &[a])?;
-        }
-        match (s.kind, &spec) {
-            (MasterKind::GaussSeidel, None) => {
-                plant.get_real(&p_out, &mut y_p[..n_p])?;
-                ctrl.set_real(&c_in, &y_p[..4])?;
-                ctrl.get_real(&c_out, &mut y_c)?;
-                plant.set_real(&p_in, &y_c[..1])?;
-            }
-            (MasterKind::Jacobi, None) => {
-                plant.get_real(&p_out, &mut y_p[..n_p])?;
-                ctrl.get_real(&c_out, &mut y_c)?;
-                ctrl.set_real(&c_in, &y_p[..4])?;
-                plant.set_real(&p_in, &y_c[..1])?;
-            }
-            (MasterKind::GaussSeidel, Some(sp)) => {
-                plant.get_real(&p_out, &mut y_p[..n_p])?;
-                sp.set_real(&s_pos, &y_p[6..8])?;
-                sp.get_real(&s_out, &mut y_s)?;
-                plant.set_real(&p_force, &y_s[..1])?;
-                // These depend directly on the force just set.
-                plant.get_real(&p_sensor, &mut y_p[1..2])?;
-                plant.get_real(&p_acc_force, &mut y_p[3..6])?;
-                sp.set_real(&s_acc, &y_p[4..5])?;
-                ctrl.set_real(&c_in, &y_p[..4])?;
-                ctrl.get_real(&c_out, &mut y_c)?;
-                plant.set_real(&p_in, &y_c[..1])?;
-            }
-            (MasterKind::Jacobi, Some(sp)) => {
-                plant.get_real(&p_out, &mut y_p[..n_p])?;
-                ctrl.get_real(&c_out, &mut y_c)?;
-                sp.get_real(&s_out, &mut y_s)?;
-                sp.set_real(&s_pos, &y_p[6..8])?;
-                sp.set_real(&s_acc, &y_p[4..5])?;
-                plant.set_real(&p_force, &y_s[..1])?;
-                ctrl.set_real(&c_in, &y_p[..4])?;
-                plant.set_real(&p_in, &y_c[..1])?;
-            }
-        }
-        time.push(t);
-        for (c, &v) in columns.iter_mut().zip(y_p[..n_p].iter().chain(y_c.iter()).chain(y_s[..n_s].iter())) {
+        st.exchange(n)?;
+        time.push(n as f64 * s.h);
+        for (c, &v) in columns.iter_mut().zip(st.y_p.iter().chain(st.y_c.iter()).chain(st.y_s.iter())) {
             c.values.push(v);
         }
         if n < s.steps {
-            plant.do_step(t, s.h).with_context(|| format!("step {n} of {}", s.steps))?;
-            ctrl.do_step(t, s.h).with_context(|| format!("step {n} of {}", s.steps))?;
-            if let Some(sp) = &spec {
-                sp.do_step(t, s.h).with_context(|| format!("specimen, step {n} of {}", s.steps))?;
-            }
+            st.do_step(n, s.steps)?;
         }
         if n % CHUNK == CHUNK - 1 {
             progress(CHUNK as u64);
@@ -292,12 +413,6 @@ pub fn simulate(s: &Setup, progress: &dyn Fn(u64)) -> Result<Recording> {
     }
     progress((rows % CHUNK) as u64);
     let wall = began.elapsed();
-    plant.terminate()?;
-    ctrl.terminate()?;
-    if let Some(sp) = &spec {
-        sp.terminate()?;
-    }
-    let warnings =
-        plant.warnings().into_iter().chain(ctrl.warnings()).chain(spec.iter().flat_map(|sp| sp.warnings())).collect();
+    let warnings = st.finish()?;
     Ok(Recording { time, columns, warnings, wall, settings })
 }

@@ -25,6 +25,9 @@ if [ $# -eq 0 ]; then
     [ -x .venv/bin/python ] || tests/setup-python.sh
     .venv/bin/python bench/fmpy_overhead.py
 
+    echo "== A C master: our pair against trivial C FMUs (bench/c_master.py)"
+    .venv/bin/python bench/c_master.py
+
     echo "== OpenSees specimens against Specimen.fmu (bench/opensees_cost.py)"
     if .venv/bin/python -c "from shaketable.specimens import import_opensees; import_opensees()" 2>/dev/null; then
         .venv/bin/python bench/opensees_cost.py

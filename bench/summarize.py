@@ -3,7 +3,7 @@
 
 Reads criterion's estimates (target/criterion/**/new/estimates.json: the median
 of the per-sample means, in ns per call or per step), the fmpy overhead
-(target/bench/fmpy_overhead.json), the OpenSees specimens' cost
+(target/bench/fmpy_overhead.json), the C master's ratios (target/bench/c_master.json), the OpenSees specimens' cost
 (target/bench/opensees_cost.json), the runner's `paper` timing
 (target/bench/paper_seconds.txt) and the callgrind instruction counts
 (target/bench/instructions.json, from bench/instructions.sh; with
@@ -175,6 +175,26 @@ def opensees_rows(bench, before):
     return lines
 
 
+def c_master_rows(path, before):
+    """Our pair and each seat against the trivial pair under the C master (bench/c_master.py)."""
+    if not path.exists():
+        return []
+    pad = " |" if before else ""
+    lines = [f"| **C master (bench/c-master/): our FMUs against trivial C FMUs, per 0.2 ms step** | | |{pad}"]
+    for key, what in (("quiet", "alone"), ("loaded", "beside two busy processes")):
+        r = json.loads(path.read_text()).get(key)
+        if r is None:
+            continue
+        for name, ratio, goal in (("our pair", "pair_ratio", 1.1), ("our plant + trivial controller", "seat_plant_ratio", 1.0),
+                                  ("trivial plant + our controller", "seat_controller_ratio", 1.0)):
+            ok = " ✓" if r[ratio] <= goal else " ✗"
+            ns = {"pair_ratio": r["pair_ours"], "seat_plant_ratio": r["seat_plant"],
+                  "seat_controller_ratio": r["seat_controller"]}[ratio]
+            lines.append(f"| {name}, {what}: {ns:.0f} ns/step against the trivial pair's {r['pair_trivial']:.0f} ns "
+                         f"| {r[ratio]:.2f}×{ok} | ≤ {goal}× |{pad}")
+    return lines
+
+
 def main():
     target = target_dir()
     est = estimates(target / "criterion")
@@ -217,6 +237,7 @@ def main():
                     f"{x['noop_us_per_step']:.2f} µs/step; our FMUs {x['fmu_ns_per_step']:.0f} ns/step, quartiles "
                     f"{q[0]:.0f}–{q[1]:.0f}) | {share:.1f} %{ok} | ≤ 5 % |" + (" |" if before else "")
                 )
+    lines += c_master_rows(target / "bench" / "c_master.json", before)
     sizes = target / "bench" / "state_sizes.json"
     if sizes.exists():
         pad = " |" if before else ""

@@ -7,6 +7,7 @@ suite itself, or takes minutes) and checks that what it calls exists. A command 
 so a new README command cannot go untested.
 """
 
+import json
 import math
 import os
 import re
@@ -107,7 +108,15 @@ RULES = [
                                                                     "python/pyproject.toml")),
     (r"\.venv/bin/python -m shaketable\.specimens\.examples (\S+)", lambda m, t: opensees_example(m[1])),
     (r"\.venv/bin/python bench/opensees_cost\.py", lambda m, t: not_run("minutes", "bench/opensees_cost.py")),
+    (r"\.venv/bin/python bench/c_master\.py", lambda m, t: c_master(t)),
 ]
+
+
+def c_master(tmp):
+    """The C master in one short chunk: it builds, steps all four pairings and writes its JSON."""
+    out = tmp / "c_master.json"
+    run([sys.executable, "bench/c_master.py", "--steps", "200", "--chunks", "1", "--out", str(out)])
+    assert set(json.loads(out.read_text())) == {"quiet", "loaded"}
 
 
 def opensees_example(name):

@@ -2,6 +2,10 @@
 running the `shaketable` runner (docs/compensators.md, "Plant errors").
 
     python -m shaketable.robustness [--runner target/release/shaketable] [--out robustness.md]
+                                    [--report out/paper/report.md]
+
+`--report` puts the table into a `paper` report.md as its section "Robustness to plant errors"
+(replacing that section when the report already has one).
 
 For each case the plant's parameters are changed while the controller keeps
 Table 1. "Nominal" runs `paper` on `runner/scenarios/compensators.toml` with
@@ -62,16 +66,39 @@ def table(runner, root):
     return "\n".join(rows) + "\n"
 
 
+SECTION = "## Robustness to plant errors"
+
+
+def into_report(report, md):
+    """`report` (a report.md's text) with `md` as its robustness section: replaced if present, else appended."""
+    section = (f"{SECTION}\n\nWorst signed dB against the bare table under the same controller over the thirteen "
+               "specimens of runner/scenarios/compensators.toml (and where it occurs), with the plant's parameter "
+               "changed while the controller keeps Table 1; \"calibrated\" runs `shaketable calibrate` on the bare "
+               "table first and uses its `--nominal` file. Made by `python -m shaketable.robustness --report`.\n\n"
+               + md)
+    start = report.find(SECTION)
+    if start < 0:
+        return report.rstrip("\n") + "\n\n" + section
+    end = report.find("\n## ", start + len(SECTION))
+    return report[:start] + section + ("" if end < 0 else "\n" + report[end + 1:])
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--runner", default="target/release/shaketable")
     ap.add_argument("--root", default=".", help="the repository (for runner/scenarios/compensators.toml)")
     ap.add_argument("--out", type=pathlib.Path, default=None, help="write the markdown table here too")
+    ap.add_argument("--report", type=pathlib.Path, default=None,
+                    help="a `shaketable paper` report.md to put the table into, as its robustness section")
     a = ap.parse_args()
+    if a.report and not a.report.is_file():
+        ap.error(f"--report {a.report}: no such report.md (run `shaketable paper` first)")
     md = table(a.runner, pathlib.Path(a.root).resolve())
     print(md, end="")
     if a.out:
         a.out.write_text(md)
+    if a.report:
+        a.report.write_text(into_report(a.report.read_text(), md))
 
 
 if __name__ == "__main__":

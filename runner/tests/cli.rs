@@ -568,3 +568,21 @@ fn paper_compensators_adds_each_compensator_against_its_own_bare_table() {
     assert!(db(&with, "13.2Hz@load_cell").abs() <= 0.5, "{}", db(&with, "13.2Hz@load_cell"));
     assert!(db(&with, "13.2Hz@dob_corrected").abs() <= 0.5, "{}", db(&with, "13.2Hz@dob_corrected"));
 }
+
+#[test]
+fn paper_compensators_draws_each_specimen_under_the_four() {
+    // The report of `paper --compensators` shows the figure of each specimen's
+    // deviation under none, dob, dob_corrected and load_cell (cf. paper Fig. 8).
+    let out = tmp("paper-compensators-figure");
+    ok(&["paper", "--compensators", "--duration", "4", "--no-csv", "--out", out.to_str().unwrap()]);
+    let report = std::fs::read_to_string(out.join("report.md")).unwrap();
+    assert!(report.contains("![") && report.contains("(fig-compensators.png)"), "{report}");
+    for ext in ["png", "svg"] {
+        let f = out.join(format!("fig-compensators.{ext}"));
+        assert!(std::fs::metadata(&f).map(|m| m.len() > 10_000).unwrap_or(false), "{}", f.display());
+    }
+    let svg = std::fs::read_to_string(out.join("fig-compensators.svg")).unwrap();
+    for name in ["none", "dob (the paper", "dob_corrected", "load_cell", "13.2 Hz specimen"] {
+        assert!(svg.contains(name), "the figure has no {name:?}");
+    }
+}

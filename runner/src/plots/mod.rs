@@ -23,7 +23,7 @@ use plotters::prelude::*;
 use std::path::Path;
 use std::sync::Once;
 
-static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 const SIZE: (u32, u32) = (1400, 900);
 const BARE: RGBColor = RGBColor(0, 0, 0);
@@ -214,6 +214,11 @@ fn tick(v: &f64) -> String {
     }
 }
 
+/// A tick of a linear dB axis: plotters' steps of 0.2 land on 2e-16 near zero.
+fn db_tick(v: &f64) -> String {
+    tick(&if v.abs() < 1e-9 { 0.0 } else { *v })
+}
+
 fn fig_reference<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, o: &Outcome, h: f64, nperseg: usize) -> Result<()> {
     let (panels, strip) = root.split_horizontally(SIZE.0 - LEGEND_W);
     let (top, bottom) = panels.split_vertically(SIZE.1 / 2);
@@ -320,7 +325,13 @@ struct Panel<'a> {
     lines: Vec<Line<'a>>,
 }
 
-fn fig_deviation<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, caption: &str, panels: &[Panel]) -> Result<()> {
+/// A deviation figure: one panel per specimen, the ±`band_db` band shaded.
+fn fig_deviation<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    caption: &str,
+    panels: &[Panel],
+    band_db: f64,
+) -> Result<()> {
     let titled = root.margin(12, 0, 0, 0).titled(caption, ("sans-serif", 28)).map_err(err)?;
     let (grid, strip) = titled.split_horizontally(SIZE.0 - LEGEND_W);
     let cols = if panels.len() > 4 { 3 } else { 2.min(panels.len().max(1)) };
@@ -333,7 +344,7 @@ fn fig_deviation<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, caption: &st
             .flat_map(|(l, ..)| l.iter().map(|p| p.1.abs()))
             .filter(|v| v.is_finite())
             .fold(0.0, f64::max);
-        let y = (worst * 1.15).clamp(TOLERANCE_DB * 2.0, 40.0);
+        let y = (worst * 1.15).clamp(band_db * 2.0, 40.0);
         let mut c = ChartBuilder::on(area)
             .caption(&panel.title, ("sans-serif", 21))
             .margin(10)
@@ -346,21 +357,19 @@ fn fig_deviation<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, caption: &st
             .x_desc("frequency [Hz]")
             .y_desc("deviation [dB]")
             .x_label_formatter(&tick)
-            .y_label_formatter(&tick)
+            .y_label_formatter(&db_tick)
             .label_style(("sans-serif", 17))
             .draw()
             .map_err(err)?;
-        c.draw_series([Rectangle::new(
-            [(BAND.0, -TOLERANCE_DB), (BAND.1, TOLERANCE_DB)],
-            BAND_FILL.mix(0.25).filled(),
-        )])
-        .map_err(err)?;
+        c.draw_series([Rectangle::new([(BAND.0, -band_db), (BAND.1, band_db)], BAND_FILL.mix(0.25).filled())])
+            .map_err(err)?;
         c.draw_series(LineSeries::new([(BAND.0, 0.0), (BAND.1, 0.0)], BLACK.mix(0.5).stroke_width(1))).map_err(err)?;
         for (line, col, w, _) in &panel.lines {
             draw_within!(c, line, -y, y, col.stroke_width(*w));
         }
     }
-    let mut keys = vec![Key::Band(BAND_FILL, "±3 dB")];
+    let band_label = format!("±{} dB", tick(&band_db));
+    let mut keys = vec![Key::Band(BAND_FILL, &band_label)];
     for (_, col, w, name) in panels.iter().flat_map(|p| &p.lines) {
         if !keys.iter().any(|k| matches!(k, Key::Line(_, _, n) if n == name)) {
             keys.push(Key::Line(*col, *w, name));
@@ -368,6 +377,9 @@ fn fig_deviation<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, caption: &st
     }
     legend(&strip, 60, &keys)
 }
+
+// After `render!`, which it uses.
+mod compensators;
 
 /// Writes every figure into `dir`; returns (stem, caption) of each.
 pub fn write_all(dir: &Path, r: &Results, sum: &Summary) -> Result<Vec<(String, String)>> {
@@ -426,7 +438,8 @@ pub fn write_all(dir: &Path, r: &Results, sum: &Summary) -> Result<Vec<(String, 
         render!(dir, "fig-deviation-vs-bare", |root| fig_deviation(
             &root,
             "PSD deviation from the bare table, 10 log10(P/P_bare)",
-            &vs_bare
+            &vs_bare,
+            TOLERANCE_DB
         ))?;
         out.push((
             "fig-deviation-vs-bare".into(),
@@ -436,12 +449,14 @@ pub fn write_all(dir: &Path, r: &Results, sum: &Summary) -> Result<Vec<(String, 
     render!(dir, "fig-deviation-vs-reference", |root| fig_deviation(
         &root,
         "PSD deviation from the reference, 10 log10(P/P_ref)",
-        &vs_ref
+        &vs_ref,
+        TOLERANCE_DB
     ))?;
     out.push((
         "fig-deviation-vs-reference".into(),
         "PSD deviation from the reference per scenario, with the ±3 dB band".into(),
     ));
+    out.extend(compensators::write(dir, r, sum)?);
     Ok(out)
 }
 

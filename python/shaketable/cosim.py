@@ -251,9 +251,14 @@ def _check(status, where, slaves, n):
         raise RuntimeError(f"{where} failed at step n = {n} (t = {n * H:.4f} s): {msgs}")
 
 
-# With a specimen FMU: the plant's extra output (after PLANT_OUT) and the specimen's outputs.
-PLANT_VELOCITY = "table_velocity"
-SPECIMEN_OUT = ["base_force"]
+# With a specimen: the table's motion into it (plant output, specimen input) and its base force into the
+# plant (specimen output, plant input): the ThreeFmu SSD's specimen connections (tests/python/test_ssp.py).
+SPECIMEN_MOTION = [("table_displacement", "table_displacement"), ("table_velocity", "table_velocity"),
+                   ("table_acceleration", "table_acceleration")]
+SPECIMEN_FORCE = ("base_force", "specimen_force_external")
+# The plant's extra output (after PLANT_OUT) and the specimen's outputs.
+PLANT_VELOCITY = SPECIMEN_MOTION[1][0]
+SPECIMEN_OUT = [SPECIMEN_FORCE[0]]
 
 
 def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, master="gauss-seidel", h=H,

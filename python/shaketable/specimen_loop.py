@@ -19,8 +19,8 @@ import time as _time
 
 import numpy as np
 
-from .cosim import (_DOSTEP, _GETSET, CTRL_OUT, CTRL_SENSORS, FORCE_FED_SENSORS, PLANT_VELOCITY, SPECIMEN_OUT, _addr,
-                    _check)
+from .cosim import (_DOSTEP, _GETSET, CTRL_OUT, CTRL_SENSORS, FORCE_FED_SENSORS, PLANT_VELOCITY, SPECIMEN_FORCE,
+                    SPECIMEN_MOTION, SPECIMEN_OUT, _addr, _check)
 
 
 def _offsets(plant_out):
@@ -38,7 +38,7 @@ def _offsets(plant_out):
 def _fmus(plant, ctrl, plant_out):
     bufs = {  # keep the arrays alive while their addresses are used
         "pvr": plant.vr_array(plant_out), "pin": plant.vr_array(["valve_command"]),
-        "pforce": plant.vr_array(["specimen_force_external"]),
+        "pforce": plant.vr_array([SPECIMEN_FORCE[1]]),
         "psens": plant.vr_array(FORCE_FED_SENSORS),
         "paccf": plant.vr_array(["table_acceleration", "specimen_force"]),
         "cin": ctrl.vr_array(CTRL_SENSORS), "cvr": ctrl.vr_array(CTRL_OUT),
@@ -65,12 +65,12 @@ def run_fmu(plant, ctrl, spec, plant_out, P, C, points, sizes, master):
     S = np.zeros((n_steps, len(SPECIMEN_OUT)))
     np_, nc, ns, nsens, nfed = P.shape[1], C.shape[1], S.shape[1], len(CTRL_SENSORS), len(FORCE_FED_SENSORS)
     bufs, (p_get, p_set, p_step, c_get, c_set, c_step) = _fmus(plant, ctrl, plant_out)
-    bufs.update({"spos": spec.vr_array(["table_displacement", "table_velocity"]),
-                 "sacc": spec.vr_array(["table_acceleration"]), "sout": spec.vr_array(SPECIMEN_OUT)})
+    bufs.update({"spos": spec.vr_array([SPECIMEN_MOTION[0][1], SPECIMEN_MOTION[1][1]]),
+                 "sacc": spec.vr_array([SPECIMEN_MOTION[2][1]]), "sout": spec.vr_array(SPECIMEN_OUT)})
     a = {k: ctypes.addressof(v) for k, v in bufs.items()}
     pvr_a, pin_a, pforce_a, psens_a, paccf_a = a["pvr"], a["pin"], a["pforce"], a["psens"], a["paccf"]
     cin_a, cvr_a, spos_a, sacc_a, sout_a = a["cin"], a["cvr"], a["spos"], a["sacc"], a["sout"]
-    o_pos, o_acc, o_fed = off["table_displacement"], off["table_acceleration"], off[FORCE_FED_SENSORS[0]]
+    o_pos, o_acc, o_fed = off[SPECIMEN_MOTION[0][0]], off[SPECIMEN_MOTION[2][0]], off[FORCE_FED_SENSORS[0]]
     pc, cc, sc = _addr(plant.fmu.component), _addr(ctrl.fmu.component), _addr(spec.fmu.component)
     s_get, s_set, s_step = (spec.raw(f, p) for f, p in
                             (("fmi2GetReal", _GETSET), ("fmi2SetReal", _GETSET), ("fmi2DoStep", _DOSTEP)))
@@ -136,7 +136,7 @@ def run_python(plant, ctrl, spec, plant_out, P, C, points, sizes, master):
     a = {k: ctypes.addressof(v) for k, v in bufs.items()}
     pvr_a, pin_a, pforce_a, psens_a, paccf_a = a["pvr"], a["pin"], a["pforce"], a["psens"], a["paccf"]
     cin_a, cvr_a, f_a = a["cin"], a["cvr"], a["force"]
-    i_d, i_v, i_a = (off[k] // 8 for k in ("table_displacement", PLANT_VELOCITY, "table_acceleration"))
+    i_d, i_v, i_a = (off[p] // 8 for p, _ in SPECIMEN_MOTION)
     o_acc, o_fed = off["table_acceleration"], off[FORCE_FED_SENSORS[0]]
     pc, cc = _addr(plant.fmu.component), _addr(ctrl.fmu.component)
     set_motion, set_acc, base_force, outputs, step = (spec.set_motion, spec.set_acceleration, spec.base_force,

@@ -112,6 +112,10 @@ def test_the_python_master_makes_the_connections_of_the_ssds(plant_fmu):
     py = [("plant", p, "controller", c) for p, c, _ in cosim.SENSORS]
     py.append(("controller", cosim.CTRL_OUT[0], "plant", "valve_command"))
     assert sorted(py) == sorted(two)
+    # The specimen's connections (shaketable.specimen_loop), in the SSD's order.
+    spec = [("plant", p, "specimen", s) for p, s in cosim.SPECIMEN_MOTION]
+    spec.append(("specimen", cosim.SPECIMEN_FORCE[0], "plant", cosim.SPECIMEN_FORCE[1]))
+    assert spec == [c for c in three if "specimen" in (c[0], c[2])]
     # The force-fed flags are what the plant's ModelStructure declares.
     md = read_model_description(str(plant_fmu))
     deps = {o.variable.name: {d.name for d in o.dependencies} for o in md.outputs}

@@ -57,11 +57,11 @@ pub mod params;
 pub mod signal;
 pub mod tustin;
 
-pub use compensator::{CompensatorKind, CompensatorParams, ForceCompensator};
+pub use compensator::{CompensatorKind, CompensatorParams, ForceCompensator, COMPENSATOR_DEFAULT};
 pub use complex::Complex;
 pub use controller::{Controller, Inputs, Outputs};
 pub use dob::Dob;
 pub use feedforward::IntegralCompensator;
-pub use params::{ControllerParams, DobParams, Preset};
-pub use signal::SignalParams;
+pub use params::{ControllerParams, DobParams, Preset, DOB_DEFAULT, MAX_MAGNITUDE};
+pub use signal::{SignalParams, SIGNAL_DEFAULT};
 pub use tustin::{Biquad, DualInputBiquad, FirstOrder, Section3};

@@ -9,7 +9,7 @@
 //! (`K_ad`, …, `Ts`, `omega_l`, …, `dob_A_a`, …) and quote its value, e.g.
 //! `"Ts = 0 s must be > 0"`.
 
-use crate::compensator::CompensatorParams;
+use crate::compensator::{CompensatorParams, COMPENSATOR_DEFAULT};
 use core::f64::consts::PI;
 use serde::{Deserialize, Serialize};
 
@@ -31,7 +31,7 @@ impl Preset {
     pub const ALL: [Preset; 2] = [Preset::Paper, Preset::Tuned];
 
     /// `(A_I, V_I, B)` of this preset.
-    pub fn feedforward_gains(self) -> (f64, f64, f64) {
+    pub const fn feedforward_gains(self) -> (f64, f64, f64) {
         match self {
             Preset::Paper => (0.008, 0.12, 0.25),
             Preset::Tuned => (0.0369, 0.177, 0.025),
@@ -85,22 +85,26 @@ pub struct DobParams {
     pub c_al: f64,
 }
 
+/// Table 1 and the paper's filter corners: the DOB's defaults.
+pub const DOB_DEFAULT: DobParams = DobParams {
+    omega_l: 2.0 * PI * 250.0,
+    omega_a: 2.0 * PI * 0.5,
+    omega_b: 2.0 * PI * 500.0,
+    a_a: 6.18e-3,
+    m_a: 190.0,
+    m_t: 2700.0,
+    c_af: 3.91e3,
+    k_sv: 4.01e-4,
+    omega_sv: 343.0,
+    zeta_sv: 1.42,
+    k_a: 1.42e-13,
+    c_al: 9.37e-12,
+};
+
 impl Default for DobParams {
+    /// [`DOB_DEFAULT`].
     fn default() -> Self {
-        DobParams {
-            omega_l: 2.0 * PI * 250.0,
-            omega_a: 2.0 * PI * 0.5,
-            omega_b: 2.0 * PI * 500.0,
-            a_a: 6.18e-3,
-            m_a: 190.0,
-            m_t: 2700.0,
-            c_af: 3.91e3,
-            k_sv: 4.01e-4,
-            omega_sv: 343.0,
-            zeta_sv: 1.42,
-            k_a: 1.42e-13,
-            c_al: 9.37e-12,
-        }
+        DOB_DEFAULT
     }
 }
 
@@ -147,7 +151,7 @@ pub struct ControllerParams {
 
 impl ControllerParams {
     /// Table 2 with the given preset's `A_I`, `V_I`, `B`, and default DOB.
-    pub fn from_preset(preset: Preset) -> Self {
+    pub const fn from_preset(preset: Preset) -> Self {
         let (a_i, v_i, b) = preset.feedforward_gains();
         ControllerParams {
             k_ad: 160.0,
@@ -165,8 +169,8 @@ impl ControllerParams {
             a_i,
             v_i,
             ts: 2e-4,
-            dob: DobParams::default(),
-            compensator: CompensatorParams::default(),
+            dob: DOB_DEFAULT,
+            compensator: COMPENSATOR_DEFAULT,
         }
     }
 

@@ -65,19 +65,23 @@ pub struct SignalParams {
     pub ts: f64,
 }
 
+/// The test signal of docs/test-signal.md.
+pub const SIGNAL_DEFAULT: SignalParams = SignalParams {
+    seed: 1,
+    rms: 1.0,
+    duration: 40.0,
+    f_low: 0.5,
+    f1: 2.0,
+    f2: 15.0,
+    f_high: 20.0,
+    ramp: 2.0,
+    ts: 2e-4,
+};
+
 impl Default for SignalParams {
+    /// [`SIGNAL_DEFAULT`].
     fn default() -> Self {
-        SignalParams {
-            seed: 1,
-            rms: 1.0,
-            duration: 40.0,
-            f_low: 0.5,
-            f1: 2.0,
-            f2: 15.0,
-            f_high: 20.0,
-            ramp: 2.0,
-            ts: 2e-4,
-        }
+        SIGNAL_DEFAULT
     }
 }
 

@@ -17,7 +17,8 @@
 pub mod variables;
 
 use dob_control::signal::{self, SignalParams};
-use dob_control::{CompensatorKind, CompensatorParams, Controller, ControllerParams, DobParams, Inputs, Outputs};
+use dob_control::{CompensatorKind, Controller, ControllerParams, Inputs, Outputs};
+use fmi2_shell::model_description::read_fields;
 use fmi2_shell::{Log, Model, StepTime, Values};
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex, Weak};
@@ -62,70 +63,28 @@ fn builtin_signal(p: &SignalParams) -> Result<Arc<Vec<f64>>, String> {
     Ok(sig)
 }
 
+/// The Real parameters with a field, read into dob-control's structs; the
+/// signal's sample period is the controller's `Ts`.
+pub fn settings(v: &Values) -> Settings {
+    let mut s = DEFAULTS;
+    read_fields(&ROWS, &mut s, |vr| v.r(vr));
+    s.signal.ts = s.ctrl.ts;
+    s
+}
+
 /// The controller parameters the variables describe; `Err` for an unknown
 /// `compensator` value.
 pub fn params(v: &Values) -> Result<ControllerParams, String> {
-    Ok(ControllerParams {
-        k_ad: v.r(K_AD),
-        k_ta: v.r(K_TA),
-        k_pr: v.r(K_PR),
-        f_p: v.r(F_P),
-        f_tv: v.r(F_TV),
-        f_ta: v.r(F_TA),
-        f_pr: v.r(F_PR),
-        tau_int: v.r(TAU_INT),
-        k1: v.r(K1),
-        k2: v.r(K2),
-        c: v.r(C),
-        b: v.r(B),
-        a_i: v.r(A_I),
-        v_i: v.r(V_I),
-        ts: v.r(TS),
-        dob: DobParams {
-            omega_l: v.r(OMEGA_L),
-            omega_a: v.r(OMEGA_A),
-            omega_b: v.r(OMEGA_B),
-            a_a: v.r(DOB_A_A),
-            m_a: v.r(DOB_M_A),
-            m_t: v.r(DOB_M_T),
-            c_af: v.r(DOB_C_AF),
-            k_sv: v.r(DOB_K_SV),
-            omega_sv: v.r(DOB_OMEGA_SV),
-            zeta_sv: v.r(DOB_ZETA_SV),
-            k_a: v.r(DOB_K_A),
-            c_al: v.r(DOB_C_AL),
-        },
-        compensator: compensator_params(v)?,
-    })
-}
-
-fn compensator_params(v: &Values) -> Result<CompensatorParams, String> {
-    Ok(CompensatorParams {
-        kind: CompensatorKind::from_value(v.i(COMPENSATOR))?,
-        c_j: v.r(DOB_C_J),
-        k_j: v.r(DOB_K_J),
-        // The variable's range (0..=10) is checked by the shell on set.
-        delay_samples: v.i(COMPENSATOR_DELAY_SAMPLES).max(0) as u32,
-        load_cell_q_f1: v.r(LOAD_CELL_Q_F1),
-        load_cell_q_f2: v.r(LOAD_CELL_Q_F2),
-        corrected_q_f: v.r(DOB_CORRECTED_Q_F),
-        corrected_piston_pole_hz: v.r(DOB_CORRECTED_PISTON_POLE),
-    })
+    let mut p = settings(v).ctrl;
+    p.compensator.kind = CompensatorKind::from_value(v.i(COMPENSATOR))?;
+    // The variable's range (0..=10) is checked by the shell on set.
+    p.compensator.delay_samples = v.i(COMPENSATOR_DELAY_SAMPLES).max(0) as u32;
+    Ok(p)
 }
 
 /// The built-in signal's parameters the variables describe.
 pub fn signal_params(v: &Values) -> SignalParams {
-    SignalParams {
-        seed: v.i(REFERENCE_SEED),
-        rms: v.r(REFERENCE_RMS),
-        duration: v.r(REFERENCE_DURATION),
-        f_low: v.r(REFERENCE_F_LOW),
-        f1: v.r(REFERENCE_F1),
-        f2: v.r(REFERENCE_F2),
-        f_high: v.r(REFERENCE_F_HIGH),
-        ramp: v.r(REFERENCE_RAMP),
-        ts: v.r(TS),
-    }
+    SignalParams { seed: v.i(REFERENCE_SEED), ..settings(v).signal }
 }
 
 impl DobController {

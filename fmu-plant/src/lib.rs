@@ -3,11 +3,10 @@
 
 pub mod variables;
 
+use fmi2_shell::model_description::{read_fields, variable_of_field};
 use fmi2_shell::{Log, Model, StepTime, Values};
 use serde::{Deserialize, Serialize};
-use table_physics::{
-    Accelerometer, BoucWen, EnergyDamage, Events, Limits, LoadCell, Plant, PlantConfig, PlantParams, Specimen,
-};
+use table_physics::{Accelerometer, Events, LinearSpecimen, LoadCell, ParamError, Plant, PlantConfig, Specimen};
 use variables::*;
 
 /// One doStep may cover at most this many internal steps (about 5.6 h at
@@ -27,114 +26,57 @@ pub struct ShakingTable {
     steps: u64,
 }
 
+/// The Real parameters with a field, read into the physics' structs.
+pub fn settings(v: &Values) -> Settings {
+    let mut s = DEFAULTS;
+    read_fields(&ROWS, &mut s, |vr| v.r(vr));
+    s
+}
+
 /// The physics configuration the parameters describe.
 pub fn config(v: &Values) -> Result<PlantConfig, String> {
-    let params = PlantParams {
-        k_sv: v.r(K_SV),
-        omega_sv: v.r(OMEGA_SV),
-        zeta_sv: v.r(ZETA_SV),
-        c_al: v.r(C_AL),
-        a_a: v.r(A_A),
-        k_a: v.r(K_A),
-        m_t: v.r(M_T),
-        m_a: v.r(M_A),
-        c_af: v.r(C_AF),
-        c_j: v.r(C_J),
-        k_j: v.r(K_J),
-    };
-    let (m_b, k_b, c_b) = (v.r(M_B), v.r(K_B), v.r(C_B));
+    let s = settings(v);
+    let LinearSpecimen { m_b, k_b, c_b } = s.specimen;
     let specimen = match v.i(SPECIMEN_MODEL) {
         SPECIMEN_NONE => Specimen::None,
-        SPECIMEN_LINEAR => Specimen::Linear { m_b, k_b, c_b },
-        SPECIMEN_DEGRADING if v.i(DEGRADING_MODE) == DEGRADING_ENERGY => Specimen::EnergyDegrading {
-            m_b,
-            k_b,
-            c_b,
-            damage: EnergyDamage { energy_ref: v.r(DAMAGE_ENERGY_REF), damage_max: v.r(DAMAGE_MAX) },
-        },
+        SPECIMEN_LINEAR => s.specimen.specimen(),
+        SPECIMEN_DEGRADING if v.i(DEGRADING_MODE) == DEGRADING_ENERGY => {
+            Specimen::EnergyDegrading { m_b, k_b, c_b, damage: s.damage }
+        }
         SPECIMEN_DEGRADING => {
-            for (name, x) in [("K_b", k_b), ("K_b_end", v.r(K_B_END)), ("M_b", m_b)] {
+            // The start and end frequencies come from these; refuse them by
+            // their own names, not as frequencies.
+            for (name, x) in [("K_b", k_b), ("K_b_end", s.k_b_end), ("M_b", m_b)] {
                 if !(x > 0.0) {
                     return Err(format!("{name} = {x} must be > 0 for the degrading specimen"));
                 }
             }
-            Specimen::degrading_from_stiffness(
-                m_b,
-                c_b,
-                k_b,
-                v.r(K_B_END),
-                v.r(DEGRADING_T_START),
-                v.r(DEGRADING_T_END),
-            )
+            Specimen::degrading_from_stiffness(m_b, c_b, k_b, s.k_b_end, s.t_start, s.t_end)
         }
-        SPECIMEN_BOUC_WEN => Specimen::BoucWen {
-            m_b,
-            k_b,
-            c_b,
-            law: BoucWen {
-                alpha: v.r(BOUC_WEN_ALPHA),
-                yield_displacement: v.r(BOUC_WEN_YIELD_DISPLACEMENT),
-                beta: v.r(BOUC_WEN_BETA),
-                gamma: v.r(BOUC_WEN_GAMMA),
-                n: v.r(BOUC_WEN_N),
-            },
-        },
+        SPECIMEN_BOUC_WEN => Specimen::BoucWen { m_b, k_b, c_b, law: s.bouc_wen },
         SPECIMEN_EXTERNAL => Specimen::External,
         other => return Err(format!("specimen_model = {other} is not a known specimen model")),
     };
-    let seed = v.i(NOISE_SEED);
-    if seed < 0 {
-        return Err(format!("accelerometer_seed = {seed} must be >= 0"));
-    }
-    Ok(PlantConfig {
-        params,
-        specimen,
-        limits: Limits { valve_command_max: v.r(VALVE_COMMAND_MAX), stroke_max: v.r(STROKE_MAX) },
-        sensor: Accelerometer {
-            noise_std: v.r(NOISE_STD),
-            noise_sample_period: v.r(NOISE_SAMPLE_PERIOD),
-            seed: seed as u64,
-            drift_offset: v.r(DRIFT_OFFSET),
-            drift_rate: v.r(DRIFT_RATE),
-        },
-        load_cell: load_cell(v)?,
-    })
+    // The table's min of 0 keeps the seeds non-negative.
+    let sensor = Accelerometer { seed: v.i(NOISE_SEED).max(0) as u64, ..s.sensor };
+    let load_cell = LoadCell { seed: v.i(LOAD_CELL_SEED).max(0) as u64, ..s.load_cell };
+    let cfg = PlantConfig { params: s.table, specimen, limits: s.limits, sensor, load_cell };
+    cfg.validate().map_err(|e| fmu_message(&e))?;
+    Ok(cfg)
 }
 
-fn load_cell(v: &Values) -> Result<LoadCell, String> {
-    let seed = v.i(LOAD_CELL_SEED);
-    if seed < 0 {
-        return Err(format!("load_cell_seed = {seed} must be >= 0"));
-    }
-    Ok(LoadCell { gain_error: v.r(LOAD_CELL_GAIN_ERROR), noise_std: v.r(LOAD_CELL_NOISE_STD), seed: seed as u64 })
-}
-
-/// The physics names a parameter by its own field name; the user knows the FMU
-/// variable. Every whole-word occurrence is renamed, so that a message on
-/// two parameters ("t_start = 8 s must be < t_end = 1 s") names both.
-fn fmu_names(msg: &str) -> String {
-    const NAMES: &[(&str, &str)] = &[
-        ("t_start", "degrading_t_start"),
-        ("t_end", "degrading_t_end"),
-        ("f_start", "K_b (as the start frequency f_start)"),
-        ("f_end", "K_b_end (as the end frequency f_end)"),
-        ("noise_std", "accelerometer_noise_std"),
-        ("noise_sample_period", "accelerometer_noise_period"),
-        ("drift_offset", "accelerometer_drift_offset"),
-        ("drift_rate", "accelerometer_drift_rate"),
-    ];
-    let is_word = |c: char| c.is_alphanumeric() || c == '_';
-    let mut out = String::with_capacity(msg.len());
-    let mut rest = msg;
-    while let Some(i) = rest.find(|c: char| is_word(c)) {
-        out.push_str(&rest[..i]);
-        let word_len = rest[i..].find(|c: char| !is_word(c)).unwrap_or(rest.len() - i);
-        let word = &rest[i..i + word_len];
-        out.push_str(NAMES.iter().find(|(physics, _)| *physics == word).map_or(word, |(_, fmu)| fmu));
-        rest = &rest[i + word_len..];
-    }
-    out.push_str(rest);
-    out
+/// A physics error in the FMU's words: every parameter it names is renamed to
+/// the FMU variable whose row reads that field (so that "t_start = 8 s must be
+/// < t_end = 1 s" names degrading_t_start and degrading_t_end).
+pub fn fmu_message(e: &ParamError) -> String {
+    let name = |field| match variable_of_field(&ROWS, field) {
+        Some(variable) => variable.to_string(),
+        // The degrading specimen's frequencies have no row: they come from K_b, K_b_end and M_b.
+        None if field == "f_start" => "K_b (as the start frequency f_start)".into(),
+        None if field == "f_end" => "K_b_end (as the end frequency f_end)".into(),
+        None => field.to_string(),
+    };
+    e.message_with(&name)
 }
 
 impl Model for ShakingTable {
@@ -146,7 +88,8 @@ impl Model for ShakingTable {
         let cfg = config(values)?;
         // Time 0 is the start: the degrading window and the accelerometer's
         // drift and noise run on the time since the start.
-        let plant = Plant::new(&cfg, 0.0).map_err(|e| fmu_names(&e))?;
+        // `config` has validated the parameters: what is left to refuse names no field.
+        let plant = Plant::new(&cfg, 0.0)?;
         let specimen_frequency = match cfg.specimen {
             Specimen::Linear { m_b, k_b, .. }
             | Specimen::BoucWen { m_b, k_b, .. }
@@ -235,7 +178,6 @@ impl Model for ShakingTable {
 
     fn restored(&mut self, v: &Values) -> Result<(), String> {
         let cfg = config(v)?;
-        cfg.validate().map_err(|e| fmu_names(&e))?;
         if *self.plant.config() != cfg {
             return Err("its plant was built from other parameters than the ones it holds".into());
         }

@@ -7,10 +7,15 @@
 //! outputs are 0. Value references are explicit and stable.
 
 use fmi2_shell::model_description::{
-    param, real, Causality::*, DefaultExperiment, EnumItem, EnumType, Kind, ModelInfo, Variability::*, Variable,
+    calculated, enumeration, input, integer, output, param, DefaultExperiment, EnumItem, EnumType, ModelInfo, Variable,
 };
 pub use table_physics::MAX_STOREYS;
-use table_physics::{BOUC_WEN_DEFAULT, STOREY_6_6HZ};
+use table_physics::{Requirement, BOUC_WEN_DEFAULT, STOREY_6_6HZ};
+
+/// The bounds of the physics' requirements ([`table_physics::Building::validate`]).
+const POSITIVE: (Option<f64>, Option<f64>) = Requirement::Positive.bounds();
+const NON_NEGATIVE: (Option<f64>, Option<f64>) = Requirement::NonNegative.bounds();
+const FINITE: (Option<f64>, Option<f64>) = Requirement::Finite.bounds();
 
 // Inputs.
 /// Input `table_displacement` \[m\].
@@ -64,22 +69,6 @@ pub const STOREY_LINEAR: i32 = 1;
 /// `StoreyModel.bouc_wen`.
 pub const STOREY_BOUC_WEN: i32 = 2;
 
-const fn input(vr: u32, name: &'static str, unit: &'static str, description: &'static str) -> Variable {
-    real(vr, name, unit, Some(0.0), Input, Continuous, description)
-}
-
-const fn output(
-    vr: u32,
-    name: &'static str,
-    unit: &'static str,
-    deps: &'static [&'static str],
-    description: &'static str,
-) -> Variable {
-    let mut v = real(vr, name, unit, None, Output, Continuous, description);
-    v.depends_on = Some(deps);
-    v
-}
-
 /// The storey-1 outputs see the table directly (its drift is x_1 − Y_t);
 /// no output depends on `table_acceleration`, which only drives the step.
 const TABLE_DV: &[&str] = &["table_displacement", "table_velocity"];
@@ -89,19 +78,6 @@ const fn first(k: u32, deps: &'static [&'static str]) -> &'static [&'static str]
         deps
     } else {
         &[]
-    }
-}
-
-const fn integer(vr: u32, name: &'static str, start: i32, min: i32, max: i32, description: &'static str) -> Variable {
-    Variable {
-        vr,
-        name,
-        kind: Kind::Integer { start: Some(start), min: Some(min), max: Some(max) },
-        causality: Parameter,
-        variability: Fixed,
-        initial: None,
-        description,
-        depends_on: None,
     }
 }
 
@@ -129,31 +105,25 @@ macro_rules! table {
                 "d2Y_t/dt2: table acceleration (ShakingTable.table_acceleration); over a step the table moves as Y + dY/dt tau + d2Y/dt2 tau^2/2 from the inputs at its start"),
             output(BASE_FORCE, "base_force", "N", TABLE_DV,
                 "D = -V_1: force of the building on the table, positive opposing its motion (the sign of ShakingTable.specimen_force, eq 7); connect to ShakingTable.specimen_force_external"),
-            integer(STOREYS, "storeys", 1, 1, MAX_STOREYS as i32, "N: number of storeys (floors above the table), 1..10; storeys above N are ignored"),
-            Variable {
-                vr: STOREY_MODEL,
-                name: "storey_model",
-                kind: Kind::Enumeration { type_name: "StoreyModel", start: Some(STOREY_LINEAR) },
-                causality: Parameter,
-                variability: Fixed,
-                initial: None,
-                description: "Law of every storey: linear (spring and damper) or bouc_wen (hysteretic spring with yield_drift_k and the bouc_wen_* shape)",
-                depends_on: None,
-            },
-            param(BOUC_WEN_ALPHA, "bouc_wen_alpha", "", BOUC_WEN_DEFAULT.alpha, "Bouc-Wen storeys: alpha, post-yield to elastic stiffness ratio in [0, 1]"),
+            integer(STOREYS, "storeys", 1, 1, Some(MAX_STOREYS as i32), "N: number of storeys (floors above the table), 1..10; storeys above N are ignored"),
+            enumeration(STOREY_MODEL, "storey_model", "StoreyModel", STOREY_LINEAR,
+                "Law of every storey: linear (spring and damper) or bouc_wen (hysteretic spring with yield_drift_k and the bouc_wen_* shape)"),
+            param(BOUC_WEN_ALPHA, "bouc_wen_alpha", "", BOUC_WEN_DEFAULT.alpha, "Bouc-Wen storeys: alpha, post-yield to elastic stiffness ratio in [0, 1]")
+                .bounded(Requirement::Closed(0.0, 1.0).bounds()),
             param(BOUC_WEN_BETA, "bouc_wen_beta", "", BOUC_WEN_DEFAULT.beta,
-                "Bouc-Wen storeys: beta in yield_drift dz/dt = d(drift)/dt - beta |d(drift)/dt| |z|^(n-1) z - gamma d(drift)/dt |z|^n; beta + gamma > 0, beta >= gamma"),
-            param(BOUC_WEN_GAMMA, "bouc_wen_gamma", "", BOUC_WEN_DEFAULT.gamma, "Bouc-Wen storeys: gamma (see bouc_wen_beta)"),
-            param(BOUC_WEN_N, "bouc_wen_n", "", BOUC_WEN_DEFAULT.n, "Bouc-Wen storeys: n >= 1, sharpness of the transition to yield"),
+                "Bouc-Wen storeys: beta in yield_drift dz/dt = d(drift)/dt - beta |d(drift)/dt| |z|^(n-1) z - gamma d(drift)/dt |z|^n; beta + gamma > 0, beta >= gamma").bounded(FINITE),
+            param(BOUC_WEN_GAMMA, "bouc_wen_gamma", "", BOUC_WEN_DEFAULT.gamma, "Bouc-Wen storeys: gamma (see bouc_wen_beta)").bounded(FINITE),
+            param(BOUC_WEN_N, "bouc_wen_n", "", BOUC_WEN_DEFAULT.n, "Bouc-Wen storeys: n >= 1, sharpness of the transition to yield")
+                .bounded(Requirement::Closed(1.0, 100.0).bounds()),
             $(
                 param(MASS + $k, concat!("m_", $s), "kg", STOREY_6_6HZ.mass,
-                    concat!("m_", $s, ": mass of floor ", $s, " (on top of storey ", $s, "); default M_b of Table 1")),
+                    concat!("m_", $s, ": mass of floor ", $s, " (on top of storey ", $s, "); default M_b of Table 1")).bounded(POSITIVE),
                 param(STIFFNESS + $k, concat!("k_", $s), "N/m", STOREY_6_6HZ.stiffness,
-                    concat!("k_", $s, ": stiffness of storey ", $s, " (initial, for bouc_wen); default K_b2 of Table 1 read as 1.00e6 (docs/paper-reading.md#k_b)")),
+                    concat!("k_", $s, ": stiffness of storey ", $s, " (initial, for bouc_wen); default K_b2 of Table 1 read as 1.00e6 (docs/paper-reading.md#k_b)")).bounded(POSITIVE),
                 param(DAMPING + $k, concat!("c_", $s), "N.s/m", STOREY_6_6HZ.damping,
-                    concat!("c_", $s, ": damping of storey ", $s, "; default C_b2 of Table 1")),
+                    concat!("c_", $s, ": damping of storey ", $s, "; default C_b2 of Table 1")).bounded(NON_NEGATIVE),
                 param(YIELD_DRIFT + $k, concat!("yield_drift_", $s), "m", BOUC_WEN_DEFAULT.yield_displacement,
-                    concat!("u_y of storey ", $s, " (bouc_wen): drift at which it yields; its shear saturates at (1 - alpha) k_", $s, " u_y")),
+                    concat!("u_y of storey ", $s, " (bouc_wen): drift at which it yields; its shear saturates at (1 - alpha) k_", $s, " u_y")).bounded(POSITIVE),
                 output(STOREY_DRIFT + $k, concat!("storey_drift_", $s), "m", first($k, TABLE_D),
                     concat!("x_", $s, " - x_(", $s, "-1): drift of storey ", $s, " (x_0 = Y_t)")),
                 output(STOREY_FORCE + $k, concat!("storey_force_", $s), "N", first($k, TABLE_DV),
@@ -164,7 +134,7 @@ macro_rules! table {
                     concat!("d2x_", $s, "/dt2 = (V_(", $s, "+1) - V_", $s, ")/m_", $s, ": absolute acceleration of floor ", $s)),
                 output(STOREY_HYSTERESIS + $k, concat!("storey_hysteresis_", $s), "", first($k, TABLE_D),
                     concat!("z_", $s, ": Bouc-Wen variable of storey ", $s, " (0 for linear storeys)")),
-                real(MODE_FREQUENCY + $k, concat!("mode_frequency_", $s), "Hz", None, CalculatedParameter, Fixed,
+                calculated(MODE_FREQUENCY + $k, concat!("mode_frequency_", $s), "Hz",
                     concat!("Undamped natural frequency ", $s, " of the building on a fixed base (0 beyond N)")),
             )*
         ]

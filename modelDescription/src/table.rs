@@ -169,35 +169,3 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logStatusPending", "Log messages with status fmi2Pending"),
     ("logAll", "Log all messages"),
 ];
-
-/// A Real variable. Outputs and calculated parameters get `initial="calculated"`;
-/// an empty `unit` means dimensionless (no unit attribute).
-pub const fn real(
-    vr: u32,
-    name: &'static str,
-    unit: &'static str,
-    start: Option<f64>,
-    causality: Causality,
-    variability: Variability,
-    description: &'static str,
-) -> Variable {
-    let initial = match causality {
-        Causality::Output | Causality::CalculatedParameter => Some(Initial::Calculated),
-        _ => None,
-    };
-    Variable {
-        vr,
-        name,
-        kind: Kind::Real { unit: if unit.is_empty() { None } else { Some(unit) }, start, min: None, max: None },
-        causality,
-        variability,
-        initial,
-        description,
-        depends_on: None,
-    }
-}
-
-/// A fixed Real parameter with its start value.
-pub const fn param(vr: u32, name: &'static str, unit: &'static str, start: f64, description: &'static str) -> Variable {
-    real(vr, name, unit, Some(start), Causality::Parameter, Variability::Fixed, description)
-}

@@ -38,6 +38,7 @@
 //! with the signs of δ̇ and z frozen.
 
 use crate::hysteretic::{self, ElementState, Kin, Law};
+use crate::param_error::{check, ParamError, Requirement};
 use crate::params::{finite, positive};
 use serde::{Deserialize, Serialize};
 
@@ -86,25 +87,17 @@ impl Default for BoucWen {
 
 impl BoucWen {
     /// Checks the parameters; the error names the FMU variable (`bouc_wen_*`).
-    pub fn validate(&self) -> Result<(), String> {
-        finite("bouc_wen_alpha", self.alpha, "")?;
-        if !(0.0..=1.0).contains(&self.alpha) {
-            return Err(format!("bouc_wen_alpha = {} must be in [0, 1]", self.alpha));
-        }
+    pub fn validate(&self) -> Result<(), ParamError> {
+        check("bouc_wen_alpha", self.alpha, "", Requirement::Closed(0.0, 1.0))?;
         positive("bouc_wen_yield_displacement", self.yield_displacement, "m")?;
         finite("bouc_wen_beta", self.beta, "")?;
         finite("bouc_wen_gamma", self.gamma, "")?;
         if !(self.beta + self.gamma > 0.0 && self.beta >= self.gamma) {
-            return Err(format!(
-                "bouc_wen_beta = {} and bouc_wen_gamma = {} must satisfy beta + gamma > 0 and beta >= gamma (bounded, passive loops)",
-                self.beta, self.gamma
-            ));
+            let rule = "beta + gamma > 0 and beta >= gamma (bounded, passive loops)";
+            let req = Requirement::Together { other: "bouc_wen_gamma", value: self.gamma, rule };
+            return Err(ParamError::new("bouc_wen_beta", self.beta, "", req));
         }
-        finite("bouc_wen_n", self.n, "")?;
-        if self.n < 1.0 || self.n > 100.0 {
-            return Err(format!("bouc_wen_n = {} must be in [1, 100]", self.n));
-        }
-        Ok(())
+        check("bouc_wen_n", self.n, "", Requirement::Closed(1.0, 100.0))
     }
 
     /// The message for an iteration that failed at time `t` on pieces of

@@ -36,7 +36,8 @@
 use crate::bouc_wen::BoucWen;
 use crate::building_step::{BuildingModel, BuildingSystem, StepCache};
 use crate::hysteretic::{self, ElementState};
-use crate::params::{finite, non_negative, positive};
+use crate::param_error::{check, ParamError, Requirement};
+use crate::params::{finite, positive};
 use serde::{Deserialize, Serialize};
 
 /// Largest number of storeys.
@@ -75,18 +76,18 @@ impl Building {
 
     /// Checks the parameters. Errors name the FMU variable of the storey
     /// (`m_3`, `k_3`, `c_3`, `yield_drift_3`, `bouc_wen_*`).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let n = self.storeys.len();
-        if !(1..=MAX_STOREYS).contains(&n) {
-            return Err(format!("storeys = {n} must be in 1..={MAX_STOREYS}"));
-        }
+        check("storeys", n as f64, "", Requirement::Count(1, MAX_STOREYS))?;
         for (i, s) in self.storeys.iter().enumerate() {
-            let i = i + 1;
-            positive(&format!("m_{i}"), s.mass, "kg")?;
-            positive(&format!("k_{i}"), s.stiffness, "N/m")?;
-            non_negative(&format!("c_{i}"), s.damping, "N.s/m")?;
+            let storey = |field, value, unit, req| {
+                check(field, value, unit, req).map_err(|e| ParamError { index: Some(i + 1), ..e })
+            };
+            storey("m", s.mass, "kg", Requirement::Positive)?;
+            storey("k", s.stiffness, "N/m", Requirement::Positive)?;
+            storey("c", s.damping, "N.s/m", Requirement::NonNegative)?;
             if let Some(law) = &s.hysteresis {
-                positive(&format!("yield_drift_{i}"), law.yield_displacement, "m")?;
+                storey("yield_drift", law.yield_displacement, "m", Requirement::Positive)?;
                 law.validate()?;
             }
         }

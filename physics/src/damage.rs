@@ -21,7 +21,7 @@
 //! [`crate::hysteretic`]), with the stiffness loss −K_b0 d(E) δ as the extra
 //! force.
 
-use crate::params::finite;
+use crate::param_error::{check, ParamError, Requirement};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of the energy damage law.
@@ -49,15 +49,12 @@ impl Default for EnergyDamage {
 
 impl EnergyDamage {
     /// Checks the parameters; the error names the FMU variable.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
+        // An infinite E_ref (no damage) is accepted; only NaN and <= 0 are not.
         if self.energy_ref.is_nan() || self.energy_ref <= 0.0 {
-            return Err(format!("damage_energy_ref = {} J must be > 0", self.energy_ref));
+            return Err(ParamError::new("damage_energy_ref", self.energy_ref, "J", Requirement::Positive));
         }
-        finite("damage_max", self.damage_max, "")?;
-        if !(0.0..1.0).contains(&self.damage_max) {
-            return Err(format!("damage_max = {} must be in [0, 1)", self.damage_max));
-        }
-        Ok(())
+        check("damage_max", self.damage_max, "", Requirement::HalfOpen(0.0, 1.0))
     }
 
     /// d(E) and dd/dE. `expm1` keeps d accurate (relative) for E ≪ E_ref.

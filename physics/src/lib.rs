@@ -74,6 +74,7 @@ mod damage;
 mod discretise;
 mod hysteretic;
 pub mod model;
+mod param_error;
 mod params;
 mod plant;
 mod plant_elements;
@@ -92,10 +93,11 @@ pub use model::{
     coupling_mode, modes, oil_column_mode, oil_column_stiffness, rigid_oil_column_frequency, steady_piston_velocity,
     two_mass_frequencies, LinearModel, Mode,
 };
-pub use params::{Limits, PlantParams, TABLE1};
+pub use param_error::{ParamError, Requirement, MAX_MAGNITUDE};
+pub use params::{Limits, PlantParams, LIMITS_DEFAULT, TABLE1};
 pub use plant::{Plant, PlantConfig, DEFAULT_MAX_INTERNAL_STEP};
 pub use report::{Events, Outputs, StepReport, StrokeCrossing, Unconverged};
-pub use sensor::{standard_normal, Accelerometer, LoadCell};
+pub use sensor::{standard_normal, Accelerometer, LoadCell, ACCELEROMETER_DEFAULT, LOAD_CELL_DEFAULT};
 pub use specimen::{
     specimen_frequency, specimen_stiffness, LinearSpecimen, Specimen, DEGRADING_SCENARIO, SPECIMEN_13_2HZ,
     SPECIMEN_3_9HZ, SPECIMEN_6_6HZ,

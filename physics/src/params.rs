@@ -1,6 +1,7 @@
 //! Table 1 parameters of the table and actuator, the physical limits, and the
 //! checks that refuse unphysical values.
 
+use crate::param_error::{check, ParamError, Requirement};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of the servo valve, cylinder, coupling and table: paper eqs (1)-(5).
@@ -58,9 +59,9 @@ impl Default for PlantParams {
 }
 
 impl PlantParams {
-    /// Checks every parameter. The error names the FMU variable, its value and
-    /// unit, e.g. `"M_t = -1 kg must be > 0"`.
-    pub fn validate(&self) -> Result<(), String> {
+    /// Checks every parameter. The error names the field as the FMU variable,
+    /// with its value and unit, e.g. `"M_t = -1 kg must be > 0"`.
+    pub fn validate(&self) -> Result<(), ParamError> {
         positive("K_sv", self.k_sv, "m3/(s.V)")?;
         positive("omega_sv", self.omega_sv, "rad/s")?;
         positive("zeta_sv", self.zeta_sv, "")?;
@@ -93,60 +94,35 @@ pub struct Limits {
     pub stroke_max: f64,
 }
 
+/// The default limits (see [`Limits`]).
+pub const LIMITS_DEFAULT: Limits = Limits { valve_command_max: 10.0, stroke_max: 0.25 };
+
 impl Default for Limits {
+    /// [`LIMITS_DEFAULT`].
     fn default() -> Self {
-        Limits { valve_command_max: 10.0, stroke_max: 0.25 }
+        LIMITS_DEFAULT
     }
 }
 
 impl Limits {
     /// Checks both limits are finite and > 0.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         positive("valve_command_max", self.valve_command_max, "V")?;
         positive("stroke_max", self.stroke_max, "m")
     }
 }
 
-/// Formats `"NAME = VALUE UNIT"` for error messages.
-fn show(name: &str, value: f64, unit: &str) -> String {
-    if unit.is_empty() {
-        format!("{name} = {value}")
-    } else {
-        format!("{name} = {value} {unit}")
-    }
+/// Requires a finite value within ±[`MAX_MAGNITUDE`].
+pub(crate) fn finite(name: &'static str, value: f64, unit: &'static str) -> Result<(), ParamError> {
+    check(name, value, unit, Requirement::Finite)
 }
-
-/// Requires a finite value.
-pub(crate) fn finite(name: &str, value: f64, unit: &str) -> Result<(), String> {
-    if !value.is_finite() {
-        Err(format!("{} must be finite", show(name, value, unit)))
-    } else if value.abs() > MAX_MAGNITUDE {
-        Err(format!("{} is beyond ±{MAX_MAGNITUDE:e}, outside what the model can integrate", show(name, value, unit)))
-    } else {
-        Ok(())
-    }
-}
-
-/// No parameter of a real table comes near this; beyond it products of
-/// parameters overflow and the matrix exponential cannot be computed.
-pub const MAX_MAGNITUDE: f64 = 1e30;
 
 /// Requires a finite value > 0.
-pub(crate) fn positive(name: &str, value: f64, unit: &str) -> Result<(), String> {
-    finite(name, value, unit)?;
-    if value > 0.0 {
-        Ok(())
-    } else {
-        Err(format!("{} must be > 0", show(name, value, unit)))
-    }
+pub(crate) fn positive(name: &'static str, value: f64, unit: &'static str) -> Result<(), ParamError> {
+    check(name, value, unit, Requirement::Positive)
 }
 
 /// Requires a finite value ≥ 0.
-pub(crate) fn non_negative(name: &str, value: f64, unit: &str) -> Result<(), String> {
-    finite(name, value, unit)?;
-    if value >= 0.0 {
-        Ok(())
-    } else {
-        Err(format!("{} must be >= 0", show(name, value, unit)))
-    }
+pub(crate) fn non_negative(name: &'static str, value: f64, unit: &'static str) -> Result<(), ParamError> {
+    check(name, value, unit, Requirement::NonNegative)
 }

@@ -4,6 +4,7 @@ use crate::cache::Cache;
 use crate::discretise::Discretisation;
 use crate::hysteretic::ElementState;
 use crate::model::{mat_vec, LinearModel, Vec9, E_B, E_J, N, P_M, Q_V, V_B, V_J, V_T, Y_T};
+use crate::param_error::ParamError;
 use crate::params::{finite, positive, Limits, PlantParams};
 use crate::report::{Events, Outputs, StepReport, StrokeCrossing, Unconverged};
 use crate::sensor::{Accelerometer, LoadCell};
@@ -41,7 +42,7 @@ impl Default for PlantConfig {
 
 impl PlantConfig {
     /// Checks every parameter (see [`Plant::new`]).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         self.params.validate()?;
         self.specimen.validate()?;
         self.limits.validate()?;

@@ -1,5 +1,6 @@
 //! Accelerometer model: a_sensor = a_true + noise + drift.
 
+use crate::param_error::{check, ParamError, Requirement};
 use crate::params::{finite, non_negative, positive};
 use rand::RngCore;
 use rand_distr::{Distribution, StandardNormal};
@@ -30,15 +31,20 @@ pub struct Accelerometer {
     pub drift_rate: f64,
 }
 
+/// A silent accelerometer: no noise, no drift, a noise period of 2e-4 s.
+pub const ACCELEROMETER_DEFAULT: Accelerometer =
+    Accelerometer { noise_std: 0.0, noise_sample_period: 2e-4, seed: 0, drift_offset: 0.0, drift_rate: 0.0 };
+
 impl Default for Accelerometer {
+    /// [`ACCELEROMETER_DEFAULT`].
     fn default() -> Self {
-        Accelerometer { noise_std: 0.0, noise_sample_period: 2e-4, seed: 0, drift_offset: 0.0, drift_rate: 0.0 }
+        ACCELEROMETER_DEFAULT
     }
 }
 
 impl Accelerometer {
     /// Checks the parameters; the error names the FMU variable and value.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         non_negative("noise_std", self.noise_std, "m/s2")?;
         positive("noise_sample_period", self.noise_sample_period, "s")?;
         finite("drift_offset", self.drift_offset, "m/s2")?;
@@ -121,7 +127,7 @@ impl RngCore for SplitMix64 {
 /// accelerometer's, as a pure function of (`seed`, k), from a stream of its own
 /// (so equal seeds do not give correlated noises). Off by default, in which
 /// case the reading equals D exactly.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct LoadCell {
     /// `load_cell_gain_error` \[-\]: relative scale error ε (0 = exact).
     pub gain_error: f64,
@@ -131,16 +137,24 @@ pub struct LoadCell {
     pub seed: u64,
 }
 
+/// An exact load cell: no scale error, no noise.
+pub const LOAD_CELL_DEFAULT: LoadCell = LoadCell { gain_error: 0.0, noise_std: 0.0, seed: 0 };
+
+impl Default for LoadCell {
+    /// [`LOAD_CELL_DEFAULT`].
+    fn default() -> Self {
+        LOAD_CELL_DEFAULT
+    }
+}
+
 /// Separates the load cell's noise stream from the accelerometer's.
 const LOAD_CELL_STREAM: u64 = 0x4C4F_4144_4345_4C4C;
 
 impl LoadCell {
     /// Checks the parameters; the error names the FMU variable and value.
-    pub fn validate(&self) -> Result<(), String> {
-        finite("load_cell_gain_error", self.gain_error, "")?;
-        if self.gain_error <= -1.0 {
-            return Err(format!("load_cell_gain_error = {} must be > -1 (a scale of 1 + it)", self.gain_error));
-        }
+    pub fn validate(&self) -> Result<(), ParamError> {
+        let scale = Requirement::Above { bound: -1.0, why: " (a scale of 1 + it)" };
+        check("load_cell_gain_error", self.gain_error, "", scale)?;
         non_negative("load_cell_noise_std", self.noise_std, "N")
     }
 

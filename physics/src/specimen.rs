@@ -3,6 +3,7 @@
 use crate::bouc_wen::BoucWen;
 use crate::damage::EnergyDamage;
 use crate::hysteretic::Law;
+use crate::param_error::{check, ParamError, Requirement};
 use crate::params::{finite, non_negative, positive};
 use serde::{Deserialize, Serialize};
 use std::f64::consts::TAU;
@@ -162,7 +163,7 @@ impl Specimen {
     }
 
     /// Checks the parameters; the error names the FMU variable and value.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         match *self {
             Specimen::None | Specimen::External => Ok(()),
             Specimen::Linear { m_b, k_b, c_b } => {
@@ -177,11 +178,7 @@ impl Specimen {
                 positive("f_end", f_end, "Hz")?;
                 finite("t_start", t_start, "s")?;
                 finite("t_end", t_end, "s")?;
-                if t_start < t_end {
-                    Ok(())
-                } else {
-                    Err(format!("t_start = {t_start} s must be < t_end = {t_end} s"))
-                }
+                check("t_start", t_start, "s", Requirement::Below { other: "t_end", value: t_end })
             }
             Specimen::BoucWen { m_b, k_b, c_b, law } => {
                 Specimen::Linear { m_b, k_b, c_b }.validate()?;

@@ -100,18 +100,23 @@ pub struct CompensatorParams {
     pub corrected_piston_pole_hz: f64,
 }
 
+/// The compensators' defaults: the paper's DOB, Table 1's coupling, and the
+/// Q corners of docs/compensators.md.
+pub const COMPENSATOR_DEFAULT: CompensatorParams = CompensatorParams {
+    kind: CompensatorKind::Dob,
+    c_j: 5.83e4,
+    k_j: 4.13e8,
+    delay_samples: 0,
+    load_cell_q_f1: 450.0,
+    load_cell_q_f2: 700.0,
+    corrected_q_f: 150.0,
+    corrected_piston_pole_hz: 1500.0,
+};
+
 impl Default for CompensatorParams {
+    /// [`COMPENSATOR_DEFAULT`].
     fn default() -> Self {
-        CompensatorParams {
-            kind: CompensatorKind::Dob,
-            c_j: 5.83e4,
-            k_j: 4.13e8,
-            delay_samples: 0,
-            load_cell_q_f1: 450.0,
-            load_cell_q_f2: 700.0,
-            corrected_q_f: 150.0,
-            corrected_piston_pole_hz: 1500.0,
-        }
+        COMPENSATOR_DEFAULT
     }
 }
 

@@ -29,6 +29,9 @@ use packaging::import::{Captured, Unpacked};
 use std::path::Path;
 use std::sync::Arc;
 
+/// The paper's 6.6 Hz specimen, on which the degrading, Bouc–Wen and energy specimens are built.
+const SIX: table_physics::LinearSpecimen = table_physics::SPECIMEN_6_6HZ;
+
 /// The controller's sampling period and the closed loop's communication step \[s\].
 pub const H: f64 = 2e-4;
 
@@ -116,20 +119,20 @@ impl Specimen {
             Specimen::Linear13_2 => linear(table_physics::SPECIMEN_13_2HZ),
             Specimen::Degrading => vec![
                 model(3),
-                ("M_b", Real(590.0)),
-                ("K_b", Real(1.00e6)),
-                ("C_b", Real(48.71)),
-                ("K_b_end", Real(3.47e5)),
+                ("M_b", Real(SIX.m_b)),
+                ("K_b", Real(SIX.k_b)),
+                ("C_b", Real(SIX.c_b)),
+                ("K_b_end", Real(table_physics::SPECIMEN_3_9HZ.k_b)),
                 ("degrading_t_start", Real(DEGRADING_WINDOW.0)),
                 ("degrading_t_end", Real(DEGRADING_WINDOW.1)),
             ],
-            Specimen::BoucWen => vec![model(4), ("M_b", Real(590.0)), ("K_b", Real(1.00e6)), ("C_b", Real(48.71))],
+            Specimen::BoucWen => vec![model(4), ("M_b", Real(SIX.m_b)), ("K_b", Real(SIX.k_b)), ("C_b", Real(SIX.c_b))],
             Specimen::EnergyDegrading => vec![
                 model(3),
                 ("degrading_mode", Integer(2)),
-                ("M_b", Real(590.0)),
-                ("K_b", Real(1.00e6)),
-                ("C_b", Real(48.71)),
+                ("M_b", Real(SIX.m_b)),
+                ("K_b", Real(SIX.k_b)),
+                ("C_b", Real(SIX.c_b)),
             ],
             Specimen::External => vec![model(5)],
         }
@@ -143,23 +146,23 @@ impl Specimen {
             Specimen::Linear6_6 => table_physics::SPECIMEN_6_6HZ.specimen(),
             Specimen::Linear13_2 => table_physics::SPECIMEN_13_2HZ.specimen(),
             Specimen::Degrading => table_physics::Specimen::degrading_from_stiffness(
-                590.0,
-                48.71,
-                1.00e6,
-                3.47e5,
+                SIX.m_b,
+                SIX.c_b,
+                SIX.k_b,
+                table_physics::SPECIMEN_3_9HZ.k_b,
                 DEGRADING_WINDOW.0,
                 DEGRADING_WINDOW.1,
             ),
             Specimen::BoucWen => table_physics::Specimen::BoucWen {
-                m_b: 590.0,
-                k_b: 1.00e6,
-                c_b: 48.71,
+                m_b: SIX.m_b,
+                k_b: SIX.k_b,
+                c_b: SIX.c_b,
                 law: table_physics::BOUC_WEN_DEFAULT,
             },
             Specimen::EnergyDegrading => table_physics::Specimen::EnergyDegrading {
-                m_b: 590.0,
-                k_b: 1.00e6,
-                c_b: 48.71,
+                m_b: SIX.m_b,
+                k_b: SIX.k_b,
+                c_b: SIX.c_b,
                 damage: table_physics::ENERGY_DAMAGE_DEFAULT,
             },
             Specimen::External => table_physics::Specimen::External,

@@ -6,8 +6,8 @@
 
 use dob_control::{ControllerParams, Preset, SignalParams, MAX_MAGNITUDE, SIGNAL_DEFAULT};
 use fmi2_shell::model_description::{
-    boolean, enumeration, input, integer, sampled_output, variable_table, DefaultExperiment, EnumItem, EnumType,
-    ModelInfo, Variability,
+    boolean, enumeration, input, integer, output, variable_table, DefaultExperiment, EnumItem, EnumType, ModelInfo,
+    Variability,
 };
 
 /// Values of the `ReferenceSource` enumeration.
@@ -86,16 +86,16 @@ variable_table! {
     SPECIMEN_FORCE_MEASURED = 4 => input("specimen_force_measured", "N",
         "D_lc: measured base force of the specimen (load cell), positive when it pushes on the table against its motion; used by compensator = load_cell"),
     // Outputs are sampled: discrete, held between sample instants.
-    VALVE_COMMAND = 10 => sampled_output("valve_command", "V", ALL_INPUTS,
-        "V_e = E - K_pr F_pr P_m + dob_command: the command to the servo amplifier, eq (9) with the DOB (docs/paper-reading.md)"),
-    DISPLACEMENT_REFERENCE = 11 => sampled_output("displacement_reference", "m", ALL_INPUTS, "R = A_I R_a + V_I R_v + R_d: displacement reference, eq (8)"),
-    DISTURBANCE_ESTIMATE = 12 => sampled_output("disturbance_estimate", "N", ALL_INPUTS,
-        "G_B D_hat: band-passed estimate of the reaction force, eqs (17) and (19)"),
-    DOB_COMMAND = 13 => sampled_output("dob_command", "V", ALL_INPUTS,
-        "G_L N(s)/A_a G_B D_hat: the DOB's term in V_e, eqs (18)-(19) as docs/paper-reading.md reads them; 0 when dob_enabled = false"),
-    ACCELERATION_REFERENCE_USED = 14 => sampled_output("acceleration_reference_used", "m/s2", ALL_INPUTS,
-        "a_ref as used at this sample: the input or the built-in signal"),
-    FEEDBACK_COMMAND = 15 => sampled_output("feedback_command", "V", ALL_INPUTS, "E - K_pr F_pr P_m: the state-feedback part of V_e, eqs (9)-(10)"),
+    VALVE_COMMAND = 10 => output("valve_command", "V", ALL_INPUTS,
+        "V_e = E - K_pr F_pr P_m + dob_command: the command to the servo amplifier, eq (9) with the DOB (docs/paper-reading.md)").sampled(),
+    DISPLACEMENT_REFERENCE = 11 => output("displacement_reference", "m", ALL_INPUTS, "R = A_I R_a + V_I R_v + R_d: displacement reference, eq (8)").sampled(),
+    DISTURBANCE_ESTIMATE = 12 => output("disturbance_estimate", "N", ALL_INPUTS,
+        "G_B D_hat: band-passed estimate of the reaction force, eqs (17) and (19)").sampled(),
+    DOB_COMMAND = 13 => output("dob_command", "V", ALL_INPUTS,
+        "G_L N(s)/A_a G_B D_hat: the DOB's term in V_e, eqs (18)-(19) as docs/paper-reading.md reads them; 0 when dob_enabled = false").sampled(),
+    ACCELERATION_REFERENCE_USED = 14 => output("acceleration_reference_used", "m/s2", ALL_INPUTS,
+        "a_ref as used at this sample: the input or the built-in signal").sampled(),
+    FEEDBACK_COMMAND = 15 => output("feedback_command", "V", ALL_INPUTS, "E - K_pr F_pr P_m: the state-feedback part of V_e, eqs (9)-(10)").sampled(),
     // Table 2.
     K_AD = 100 => field("K_ad", "V/m", ctrl.k_ad, FINITE, "K_ad: displacement conversion gain, eq (10); Table 2 printed 1.60e-2, read as 1.60e2 (docs/paper-reading.md#k_ad)"),
     K_TA = 101 => field("K_ta", "V.s2/m", ctrl.k_ta, FINITE, "K_ta: acceleration conversion gain, eq (10); Table 2"),

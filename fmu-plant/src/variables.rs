@@ -150,7 +150,8 @@ variable_table! {
     C_B = 203 => field("C_b", "N.s/m", specimen.c_b, NON_NEGATIVE, "C_b: specimen damping, eq (7); Table 1 C_b2 (C_b1 = 28.61, C_b3 = 97.86)"),
     DEGRADING_T_START = 210 => field("degrading_t_start", "s", t_start, FINITE, "Degrading specimen: time since the start time at which the natural frequency starts to fall (docs/scenarios.md#the-degrading-specimen)", as "t_start"),
     DEGRADING_T_END = 211 => field("degrading_t_end", "s", t_end, FINITE, "Degrading specimen: time since the start time at which it reaches sqrt(K_b_end/M_b)/2pi (docs/scenarios.md#the-degrading-specimen)", as "t_end"),
-    K_B_END = 212 => field("K_b_end", "N/m", k_b_end, POSITIVE,
+    // Only the end frequency sqrt(K_b_end/M_b)/2pi is checked by the physics: no upper bound.
+    K_B_END = 212 => field("K_b_end", "N/m", k_b_end, (Some(0.0), None),
         "Degrading specimen: stiffness from degrading_t_end on; the frequency falls linearly in time in between, K_b(t) = M_b (2 pi f_n(t))^2 (docs/scenarios.md#the-degrading-specimen). Default: Table 1 K_b1"),
     // Bouc-Wen specimen.
     BOUC_WEN_ALPHA = 240 => field("bouc_wen_alpha", "", bouc_wen.alpha, Requirement::Closed(0.0, 1.0).bounds(),

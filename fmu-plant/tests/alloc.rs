@@ -7,6 +7,7 @@ use fmi2_shell::states::Call;
 use fmi2_shell::testing::{allocations_in, CountingAllocator, Driver};
 use fmu_plant::variables::*;
 use fmu_plant::ShakingTable;
+use table_physics::{SPECIMEN_13_2HZ, SPECIMEN_3_9HZ};
 
 #[global_allocator]
 static ALLOCATOR: CountingAllocator = CountingAllocator;
@@ -70,9 +71,9 @@ type Case = (&'static str, i32, &'static [(u32, f64)]);
 fn gauss_seidel_steps_allocate_nothing_for_any_specimen_model() {
     let cases: &[Case] = &[
         ("none", SPECIMEN_NONE, &[]),
-        ("linear 3.9 Hz", SPECIMEN_LINEAR, &[(K_B, 3.47e5), (C_B, 28.61)]),
+        ("linear 3.9 Hz", SPECIMEN_LINEAR, &[(K_B, SPECIMEN_3_9HZ.k_b), (C_B, SPECIMEN_3_9HZ.c_b)]),
         ("linear 6.6 Hz", SPECIMEN_LINEAR, &[]),
-        ("linear 13.2 Hz", SPECIMEN_LINEAR, &[(K_B, 4.06e6), (C_B, 97.86)]),
+        ("linear 13.2 Hz", SPECIMEN_LINEAR, &[(K_B, SPECIMEN_13_2HZ.k_b), (C_B, SPECIMEN_13_2HZ.c_b)]),
         ("degrading", SPECIMEN_DEGRADING, &[(DEGRADING_T_START, 0.1), (DEGRADING_T_END, 0.6)]),
         ("bouc-wen", SPECIMEN_BOUC_WEN, &[]),
         ("external", SPECIMEN_EXTERNAL, &[]),

@@ -59,3 +59,45 @@ fn bouc_wen_and_energy_degrading_map_onto_the_physics() {
     let e = <fmu_plant::ShakingTable as fmi2_shell::Model>::new(&v).err().unwrap();
     assert!(e.starts_with("bouc_wen_beta = 0.5 and bouc_wen_gamma = 0.9"), "{e}");
 }
+
+/// The shell refuses a value outside a row's [min, max] at the set; it must
+/// refuse nothing the physics would accept. So a value just outside either
+/// bound (the next double) is refused by the physics too, under one of the
+/// specimen models that reads the field. The one exception is
+/// load_cell_gain_error, whose ±0.5 is narrower than the physics' > -1 on purpose.
+#[test]
+fn bounds_refuse_only_what_the_physics_refuses() {
+    use fmi2_shell::model_description::Kind;
+    let models = [
+        (SPECIMEN_LINEAR, DEGRADING_TIME),
+        (SPECIMEN_DEGRADING, DEGRADING_TIME),
+        (SPECIMEN_DEGRADING, DEGRADING_ENERGY),
+        (SPECIMEN_BOUC_WEN, DEGRADING_TIME),
+    ];
+    let mut checked = 0;
+    for row in ROWS.iter().filter(|r| r.read.is_some() && r.var.name != "load_cell_gain_error") {
+        let Kind::Real { min, max, .. } = row.var.kind else { panic!("{} is not a Real", row.var.name) };
+        for x in [min.map(f64::next_down), max.map(f64::next_up)].into_iter().flatten() {
+            let refused = models.iter().any(|&(model, mode)| {
+                let mut v = Values::from_start(&INFO);
+                v.integer[SPECIMEN_MODEL as usize] = model;
+                v.integer[DEGRADING_MODE as usize] = mode;
+                v.real[row.var.vr as usize] = x;
+                fmu_plant::config(&v).is_err()
+            });
+            assert!(refused, "{} = {x:e} is outside the table's bounds but the physics accepts it", row.var.name);
+            checked += 1;
+        }
+    }
+    assert!(checked > 40, "only {checked} bounds checked");
+}
+
+/// A relation names both FMU variables, renamed through the table's rows.
+#[test]
+fn a_relation_names_both_fmu_variables() {
+    let mut v = Values::from_start(&INFO);
+    v.integer[SPECIMEN_MODEL as usize] = SPECIMEN_DEGRADING;
+    v.real[DEGRADING_T_END as usize] = 1.0;
+    let e = fmu_plant::config(&v).err().unwrap();
+    assert_eq!(e, "degrading_t_start = 8 s must be < degrading_t_end = 1 s");
+}

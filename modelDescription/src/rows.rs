@@ -54,19 +54,6 @@ pub const fn output(
     v
 }
 
-/// A sampled Real output: discrete, held between sample instants.
-pub const fn sampled_output(
-    vr: u32,
-    name: &'static str,
-    unit: &'static str,
-    deps: &'static [&'static str],
-    description: &'static str,
-) -> Variable {
-    let mut v = output(vr, name, unit, deps, description);
-    v.variability = Variability::Discrete;
-    v
-}
-
 /// A fixed Real parameter the model calculates from the others.
 pub const fn calculated(vr: u32, name: &'static str, unit: &'static str, description: &'static str) -> Variable {
     real(vr, name, unit, None, Causality::CalculatedParameter, Variability::Fixed, description)
@@ -114,6 +101,12 @@ pub const fn boolean(
 }
 
 impl Variable {
+    /// The same variable, sampled: discrete, held between sample instants.
+    pub const fn sampled(mut self) -> Variable {
+        self.variability = Variability::Discrete;
+        self
+    }
+
     /// The same Real variable with the range `[min, max]` (inclusive, as FMI's);
     /// the shell refuses a value outside it at the set.
     pub const fn bounded(mut self, (min, max): (Option<f64>, Option<f64>)) -> Variable {
@@ -176,7 +169,8 @@ impl Variable {
 
 /// Declares an FMU's variable table once. Each row
 /// `NAME = vr => builder(args)` declares `pub const NAME: u32 = vr` and the
-/// row `builder(NAME, args)`; the row
+/// row `builder(NAME, args)` (a `.method(..)` chain after it, e.g.
+/// `.sampled()`, applies to the variable); the row
 /// `NAME = vr => field("name", "unit", path.to.field, bounds, "description")`
 /// declares a fixed Real parameter whose start value is `defaults.path.to.field`,
 /// whose `(min, max)` are `bounds`, and which [`read_fields`] stores into
@@ -185,12 +179,12 @@ impl Variable {
 #[macro_export]
 macro_rules! variable_table {
     (settings: $S:ty = $defaults:expr;
-     $( $(#[$m:meta])* $name:ident = $vr:literal => $b:ident ( $($a:tt)* ) ),* $(,)?) => {
+     $( $(#[$m:meta])* $name:ident = $vr:literal => $b:ident ( $($a:tt)* ) $(. $f:ident ( $($fa:tt)* ))* ),* $(,)?) => {
         $( $(#[$m])* pub const $name: u32 = $vr; )*
         const ROW_COUNT: usize = [$($vr),*].len();
         /// Every row of the table, in the order of `modelDescription.xml`.
         pub const ROWS: [$crate::Row<$S>; ROW_COUNT] =
-            [$( $crate::variable_table!(@row $S, $defaults, $name, $b ( $($a)* )) ),*];
+            [$( $crate::variable_table!(@row $S, $defaults, $name, $b ( $($a)* ) $(. $f ( $($fa)* ))*) ),*];
         /// Every variable of the table.
         pub static VARIABLES: [$crate::Variable; ROW_COUNT] = $crate::variables(&ROWS);
     };
@@ -202,8 +196,8 @@ macro_rules! variable_table {
             field: $crate::variable_table!(@alias $n $(, $alias)?),
         }
     };
-    (@row $S:ty, $d:expr, $vr:ident, $b:ident ( $($a:tt)* )) => {
-        $crate::Row::plain($b($vr, $($a)*))
+    (@row $S:ty, $d:expr, $vr:ident, $b:ident ( $($a:tt)* ) $(. $f:ident ( $($fa:tt)* ))*) => {
+        $crate::Row::plain($b($vr, $($a)*) $(. $f ( $($fa)* ))*)
     };
     (@alias $n:expr) => { $n };
     (@alias $n:expr, $alias:expr) => { $alias };

@@ -38,6 +38,7 @@ use crate::building_step::{BuildingModel, BuildingSystem, StepCache};
 use crate::hysteretic::{self, ElementState};
 use crate::param_error::{check, ParamError, Requirement};
 use crate::params::{finite, positive};
+use crate::specimen::SPECIMEN_6_6HZ;
 use serde::{Deserialize, Serialize};
 
 /// Largest number of storeys.
@@ -59,7 +60,8 @@ pub struct Storey {
 
 /// The paper's 6.6 Hz specimen as one storey: M_b = 590 kg, K_b = 1e6 N/m,
 /// C_b = 48.71 N·s/m (Table 1, specimen 2, as docs/paper-reading.md#k_b reads it).
-pub const STOREY_6_6HZ: Storey = Storey { mass: 590.0, stiffness: 1.00e6, damping: 48.71, hysteresis: None };
+pub const STOREY_6_6HZ: Storey =
+    Storey { mass: SPECIMEN_6_6HZ.m_b, stiffness: SPECIMEN_6_6HZ.k_b, damping: SPECIMEN_6_6HZ.c_b, hysteresis: None };
 
 /// The building: its storeys from the table up.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

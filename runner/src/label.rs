@@ -92,12 +92,14 @@ mod tests {
   <ModelStructure/>
 </fmiModelDescription>"#;
 
+    const SIX: table_physics::LinearSpecimen = table_physics::SPECIMEN_6_6HZ;
+
     fn settings(model: i32, k_b: f64, dob: bool) -> Vec<(String, Value)> {
         vec![
             ("plant.specimen_model".into(), Value::Enumeration(model)),
-            ("plant.M_b".into(), Value::Real(590.0)),
+            ("plant.M_b".into(), Value::Real(SIX.m_b)),
             ("plant.K_b".into(), Value::Real(k_b)),
-            ("plant.C_b".into(), Value::Real(48.71)),
+            ("plant.C_b".into(), Value::Real(SIX.c_b)),
             ("controller.dob_enabled".into(), Value::Boolean(dob)),
         ]
     }
@@ -105,12 +107,12 @@ mod tests {
     #[test]
     fn labels_follow_what_the_fmus_report() {
         let plant = Fmu::from_description_xml(XML).unwrap();
-        assert_eq!(label(&plant, &settings(2, 1.0e6, false)).0, "6.6Hz-nodob");
+        assert_eq!(label(&plant, &settings(2, SIX.k_b, false)).0, "6.6Hz-nodob");
         let (name, title, group) = label(&plant, &settings(2, 2.0e6, true));
         // √(2e6/590)/2π = 9.266 Hz.
         assert_eq!((name.as_str(), group.as_str()), ("linear-9.27Hz-dob", "linear-9.27Hz"));
         assert!(title.ends_with("DOB on"), "{title}");
-        assert_eq!(label(&plant, &settings(4, 1.0e6, true)).0, "bouc_wen-dob");
-        assert_eq!(label(&plant, &settings(1, 1.0e6, false)).0, "bare-nodob");
+        assert_eq!(label(&plant, &settings(4, SIX.k_b, true)).0, "bouc_wen-dob");
+        assert_eq!(label(&plant, &settings(1, SIX.k_b, false)).0, "bare-nodob");
     }
 }

@@ -14,6 +14,7 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 use std::fmt;
 use std::str::FromStr;
+use table_physics::{SPECIMEN_13_2HZ, SPECIMEN_3_9HZ, SPECIMEN_6_6HZ};
 
 /// The built-in scenario list (docs/scenarios.md).
 pub const PAPER_TOML: &str = include_str!("../scenarios/paper.toml");
@@ -123,7 +124,7 @@ pub enum Specimen {
 }
 
 /// M_b of every Table 1 specimen, kg.
-pub const M_B: f64 = 590.0;
+pub const M_B: f64 = SPECIMEN_6_6HZ.m_b;
 
 impl FromStr for Specimen {
     type Err = String;
@@ -135,9 +136,9 @@ impl FromStr for Specimen {
             "degrading" | "degrading-time" => Specimen::Degrading,
             "degrading-energy" => Specimen::DegradingEnergy,
             "bouc_wen" | "bouc-wen" => Specimen::BoucWen,
-            "3.9" => Specimen::Table1("3.9", 3.47e5, 28.61),
-            "6.6" => Specimen::Table1("6.6", 1.00e6, 48.71),
-            "13.2" => Specimen::Table1("13.2", 4.06e6, 97.86),
+            "3.9" => Specimen::Table1("3.9", SPECIMEN_3_9HZ.k_b, SPECIMEN_3_9HZ.c_b),
+            "6.6" => Specimen::Table1("6.6", SPECIMEN_6_6HZ.k_b, SPECIMEN_6_6HZ.c_b),
+            "13.2" => Specimen::Table1("13.2", SPECIMEN_13_2HZ.k_b, SPECIMEN_13_2HZ.c_b),
             _ => {
                 return Err(format!(
                     "unknown specimen {s:?}: use none, linear, 3.9, 6.6, 13.2, degrading (in time), degrading-energy or bouc_wen"
@@ -189,7 +190,7 @@ impl Specimen {
                     // 20 % and 80 % of the run: 8 and 32 s of the paper's 40 s.
                     p("degrading_t_start", duration / 5.0),
                     p("degrading_t_end", duration * 4.0 / 5.0),
-                    p("C_b", 48.71),
+                    p("C_b", SPECIMEN_6_6HZ.c_b),
                 ]
             }
             Specimen::DegradingEnergy => {
@@ -591,7 +592,7 @@ mod tests {
 
     #[test]
     fn specimens_parse_and_expand() {
-        assert_eq!("13.2".parse::<Specimen>().unwrap(), Specimen::Table1("13.2", 4.06e6, 97.86));
+        assert_eq!("13.2".parse::<Specimen>().unwrap(), Specimen::Table1("13.2", 4.06e6, 97.86), "Table 1");
         assert_eq!("6.6Hz".parse::<Specimen>().unwrap().key(), "6.6Hz");
         assert_eq!("bare".parse::<Specimen>().unwrap(), Specimen::None);
         assert!("7".parse::<Specimen>().is_err());

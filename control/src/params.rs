@@ -10,6 +10,7 @@
 //! `"Ts = 0 s must be > 0"`.
 
 use crate::compensator::{CompensatorParams, COMPENSATOR_DEFAULT};
+use crate::param_error::{ParamError, Rule};
 use core::f64::consts::PI;
 use serde::{Deserialize, Serialize};
 
@@ -176,11 +177,11 @@ impl ControllerParams {
 
     /// Check every parameter; `Err` names the first offending one by its FMU
     /// variable name and quotes its value and the requirement.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let p = self;
         let d = &p.dob;
         // Finite everywhere first, so the comparisons below are meaningful.
-        let all: [(&str, f64, &str); 27] = [
+        let all: [(&'static str, f64, &'static str); 27] = [
             ("K_ad", p.k_ad, "V/m"),
             ("K_ta", p.k_ta, "V·s²/m"),
             ("K_pr", p.k_pr, "V/Pa"),
@@ -211,20 +212,17 @@ impl ControllerParams {
         ];
         for (name, v, unit) in all {
             if !v.is_finite() {
-                return Err(format!("{} must be finite", show(name, v, unit)));
+                return Err(ParamError::new(name, v, unit, Rule::Finite));
             }
             // Beyond these, products of parameters overflow or underflow and the
             // Tustin coefficients are meaningless; no real controller is near them.
             if v != 0.0 && !(MIN_MAGNITUDE..=MAX_MAGNITUDE).contains(&v.abs()) {
-                return Err(format!(
-                    "{} is outside the magnitudes {MIN_MAGNITUDE:e} to {MAX_MAGNITUDE:e} the controller can be discretised with",
-                    show(name, v, unit)
-                ));
+                return Err(ParamError::new(name, v, unit, Rule::Magnitude));
             }
         }
         positive("Ts", p.ts, "s")?;
         if p.ts < MIN_TS {
-            return Err(format!("{} must be at least {MIN_TS:e} s", show("Ts", p.ts, "s")));
+            return Err(ParamError::new("Ts", p.ts, "s", Rule::AtLeast(MIN_TS)));
         }
         let nyquist = PI / p.ts;
         // A corner this far below the sampling rate rounds away in the Tustin
@@ -245,12 +243,8 @@ impl ControllerParams {
                 } else {
                     rate
                 };
-                return Err(format!(
-                    "{} is too slow for Ts = {} s: its rate times Ts is {:e}, below {MIN_RATE_TIMES_TS:e}",
-                    show(name, value, unit),
-                    num(p.ts),
-                    rate * p.ts
-                ));
+                let rule = Rule::TooSlow { ts: p.ts, rate_times_ts: rate * p.ts };
+                return Err(ParamError::new(name, value, unit, rule));
             }
         }
         positive("tau_int", p.tau_int, "s")?;
@@ -263,11 +257,8 @@ impl ControllerParams {
         below("omega_l", d.omega_l, nyquist)?;
         positive("omega_a", d.omega_a, "rad/s")?;
         if d.omega_a >= d.omega_b {
-            return Err(format!(
-                "{} must be < omega_b = {} rad/s",
-                show("omega_a", d.omega_a, "rad/s"),
-                num(d.omega_b)
-            ));
+            let rule = Rule::Below { other: "omega_b", value: d.omega_b, unit: "rad/s" };
+            return Err(ParamError::new("omega_a", d.omega_a, "rad/s", rule));
         }
         below("omega_b", d.omega_b, nyquist)?;
         positive("dob_A_a", d.a_a, "m²")?;
@@ -321,26 +312,26 @@ pub(crate) fn num(v: f64) -> String {
     }
 }
 
-pub(crate) fn positive(name: &str, v: f64, unit: &str) -> Result<(), String> {
+pub(crate) fn positive(name: &'static str, v: f64, unit: &'static str) -> Result<(), ParamError> {
     if v > 0.0 {
         Ok(())
     } else {
-        Err(format!("{} must be > 0", show(name, v, unit)))
+        Err(ParamError::new(name, v, unit, Rule::Positive))
     }
 }
 
-fn non_negative(name: &str, v: f64, unit: &str) -> Result<(), String> {
+pub(crate) fn non_negative(name: &'static str, v: f64, unit: &'static str) -> Result<(), ParamError> {
     if v >= 0.0 {
         Ok(())
     } else {
-        Err(format!("{} must be ≥ 0", show(name, v, unit)))
+        Err(ParamError::new(name, v, unit, Rule::NonNegative))
     }
 }
 
-fn below(name: &str, v: f64, nyquist: f64) -> Result<(), String> {
+fn below(name: &'static str, v: f64, nyquist: f64) -> Result<(), ParamError> {
     if v < nyquist {
         Ok(())
     } else {
-        Err(format!("{} must be below the Nyquist frequency π/Ts = {} rad/s", show(name, v, "rad/s"), num(nyquist)))
+        Err(ParamError::new(name, v, "rad/s", Rule::BelowNyquist { nyquist }))
     }
 }

@@ -75,3 +75,15 @@ fn bad_parameters_are_refused_by_name() {
         assert_eq!(Controller::new(&p).unwrap_err(), msg);
     }
 }
+
+/// The refusal is typed: a front end reads which parameter and rule without parsing the message.
+#[test]
+fn a_refusal_names_its_field_and_rule() {
+    use dob_control::{ParamError, Rule};
+    let d = ControllerParams::default();
+    let e: ParamError = ControllerParams { ts: 0.0, ..d }.validate().unwrap_err();
+    assert_eq!((e.field, e.value, e.rule), ("Ts", 0.0, Rule::Positive));
+    let e = ControllerParams { dob: DobParams { omega_a: 1e4, ..d.dob }, ..d }.validate().unwrap_err();
+    assert_eq!(e.field, "omega_a");
+    assert_eq!(e.rule, Rule::Below { other: "omega_b", value: d.dob.omega_b, unit: "rad/s" });
+}

@@ -239,3 +239,17 @@ fn bad_parameters_are_refused_by_name() {
     let mut pl = Plant::new(&PlantConfig::default(), 0.0).unwrap();
     assert_eq!(pl.set_max_internal_step(0.0).unwrap_err(), "max_internal_step = 0 s must be > 0");
 }
+
+/// The refusal is typed: a front end renames the fields it names without parsing the message.
+#[test]
+fn a_refusal_names_its_fields_and_requirement() {
+    use table_physics::{Building, ParamError, Requirement, Storey, STOREY_6_6HZ};
+    let s = Specimen::Degrading { m_b: 590.0, c_b: 48.71, f_start: 6.55, f_end: 3.86, t_start: 32.0, t_end: 8.0 };
+    let e: ParamError = s.validate().unwrap_err();
+    assert_eq!((e.field, e.value, e.requirement), ("t_start", 32.0, Requirement::Below { other: "t_end", value: 8.0 }));
+    let renamed = e.message_with(&|f| format!("degrading_{f}"));
+    assert_eq!(renamed, "degrading_t_start = 32 s must be < degrading_t_end = 8 s");
+    let b = Building::uniform(3, Storey { stiffness: -1.0, ..STOREY_6_6HZ });
+    let e = b.validate().unwrap_err();
+    assert_eq!((e.field, e.index, e.to_string().as_str()), ("k", Some(1), "k_1 = -1 N/m must be > 0"));
+}

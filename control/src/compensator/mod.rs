@@ -20,7 +20,8 @@
 pub mod design;
 pub mod poly;
 
-use crate::params::{num, positive, show, ControllerParams};
+use crate::param_error::{ParamError, Rule};
+use crate::params::{non_negative, positive, ControllerParams};
 use crate::tustin::{bilinear, Biquad};
 use crate::Complex;
 use core::f64::consts::PI;
@@ -127,22 +128,18 @@ pub const MAX_DELAY_SAMPLES: u32 = 10;
 
 impl CompensatorParams {
     /// Check the parameters for sampling period `ts`; `Err` names the FMU variable and value.
-    pub fn validate(&self, ts: f64) -> Result<(), String> {
+    pub fn validate(&self, ts: f64) -> Result<(), ParamError> {
         let nyquist = 0.5 / ts;
         for (name, v, unit) in [("dob_C_j", self.c_j, "N·s/m"), ("dob_K_j", self.k_j, "N/m")] {
             if !v.is_finite() {
-                return Err(format!("{} must be finite", show(name, v, unit)));
+                return Err(ParamError::new(name, v, unit, Rule::Finite));
             }
         }
-        if self.c_j < 0.0 {
-            return Err(format!("{} must be ≥ 0", show("dob_C_j", self.c_j, "N·s/m")));
-        }
+        non_negative("dob_C_j", self.c_j, "N·s/m")?;
         positive("dob_K_j", self.k_j, "N/m")?;
         if self.delay_samples > MAX_DELAY_SAMPLES {
-            return Err(format!(
-                "compensator_delay_samples = {} must be at most {MAX_DELAY_SAMPLES}",
-                self.delay_samples
-            ));
+            let rule = Rule::AtMost(MAX_DELAY_SAMPLES as f64);
+            return Err(ParamError::new("compensator_delay_samples", self.delay_samples as f64, "", rule));
         }
         for (name, f) in [
             ("load_cell_q_f1", self.load_cell_q_f1),
@@ -151,16 +148,12 @@ impl CompensatorParams {
             ("dob_corrected_piston_pole", self.corrected_piston_pole_hz),
         ] {
             if !(f.is_finite() && f > 0.0 && f < nyquist) {
-                return Err(format!(
-                    "{} must be > 0 and below the Nyquist frequency 1/(2 Ts) = {} Hz",
-                    show(name, f, "Hz"),
-                    num(nyquist)
-                ));
+                return Err(ParamError::new(name, f, "Hz", Rule::InBand { nyquist }));
             }
         }
         // The coupling pole −K_j/C_j maps to z = ∞ at s = −2/Ts.
         if self.c_j > 0.0 && (self.k_j / self.c_j - 2.0 / ts).abs() < 1e-9 * self.k_j / self.c_j {
-            return Err(format!("{} puts the pole of 1/g_c at s = −2/Ts", show("dob_C_j", self.c_j, "N·s/m")));
+            return Err(ParamError::new("dob_C_j", self.c_j, "N·s/m", Rule::PoleAtInfinity));
         }
         Ok(())
     }

@@ -62,3 +62,26 @@ fn errors_name_the_storey_variable() {
     let e = <fmu_specimen::Specimen as Model>::new(&v).err().unwrap();
     assert!(e.starts_with("yield_drift_2 = 0 m must be > 0"), "{e}");
 }
+
+/// The shell refuses a value outside a row's [min, max] at the set; it must
+/// refuse nothing the physics would accept. So a value just outside either
+/// bound (the next double) of a storey-1 or shared parameter is refused by
+/// the physics too, for a one-storey Bouc–Wen building (which reads them all).
+#[test]
+fn bounds_refuse_only_what_the_physics_refuses() {
+    use fmi2_shell::model_description::{Causality, Kind};
+    let mut checked = 0;
+    let storey_1 = |name: &str| !name.contains('_') || name.ends_with("_1") || name.starts_with("bouc_wen_");
+    for var in INFO.variables.iter().filter(|v| v.causality == Causality::Parameter && storey_1(v.name)) {
+        let Kind::Real { min, max, .. } = var.kind else { continue };
+        for x in [min.map(f64::next_down), max.map(f64::next_up)].into_iter().flatten() {
+            let mut v = Values::from_start(&INFO);
+            v.integer[STOREY_MODEL as usize] = STOREY_BOUC_WEN;
+            v.real[var.vr as usize] = x;
+            let refused = fmu_specimen::config(&v).map_or(true, |b| b.validate().is_err());
+            assert!(refused, "{} = {x:e} is outside the table's bounds but the physics accepts it", var.name);
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 16, "m_1, k_1, c_1, yield_drift_1 and the four bouc_wen_*, two bounds each");
+}

@@ -48,6 +48,45 @@ pub enum Rule {
     },
     /// Puts the pole of 1/g_c at s = −2/Ts, where Tustin maps it to z = ∞.
     PoleAtInfinity,
+    /// Must be ≤ the parameter `other`.
+    AtMostOf {
+        /// The other parameter's FMU name.
+        other: &'static str,
+        /// Its value.
+        value: f64,
+        /// Its unit.
+        unit: &'static str,
+    },
+    /// Must be > `what` (a quantity named in words), whose value is `value`.
+    Above {
+        /// What the bound is, e.g. `2·reference_ramp`.
+        what: &'static str,
+        /// Its value, in the parameter's unit.
+        value: f64,
+    },
+    /// Must be ≤ the Nyquist frequency 1/(2 Ts) \[Hz\].
+    AtMostNyquist {
+        /// 1/(2 Ts) \[Hz\].
+        nyquist: f64,
+    },
+    /// A record of more samples than the signal generator accepts.
+    TooManySamples {
+        /// round(duration/Ts).
+        samples: f64,
+        /// The sample period \[s\].
+        ts: f64,
+        /// The most accepted.
+        max: usize,
+    },
+    /// A record whose line spacing puts no line in the band.
+    NoLines {
+        /// The line spacing 1/T_p \[Hz\].
+        spacing: f64,
+        /// The band's lower edge \[Hz\].
+        f_low: f64,
+        /// The band's upper edge \[Hz\].
+        f_high: f64,
+    },
 }
 
 /// A parameter the controller refuses: which one, its value, and why.
@@ -95,6 +134,21 @@ impl fmt::Display for ParamError {
                 write!(f, " must be > 0 and below the Nyquist frequency 1/(2 Ts) = {} Hz", num(nyquist))
             }
             Rule::PoleAtInfinity => f.write_str(" puts the pole of 1/g_c at s = −2/Ts"),
+            Rule::AtMostOf { other, value, unit } => write!(f, " must be ≤ {}", show(other, value, unit)),
+            Rule::Above { what, value } => write!(f, " must be > {what} = {} {}", num(value), self.unit),
+            Rule::AtMostNyquist { nyquist } => {
+                write!(f, " must be ≤ the Nyquist frequency 1/(2 Ts) = {} Hz", num(nyquist))
+            }
+            Rule::TooManySamples { samples, ts, max } => {
+                write!(f, " gives {} samples at Ts = {} s, more than {max}", num(samples), num(ts))
+            }
+            Rule::NoLines { spacing, f_low, f_high } => write!(
+                f,
+                " gives lines every {} Hz, none between reference_f_low = {} Hz and reference_f_high = {} Hz",
+                num(spacing),
+                num(f_low),
+                num(f_high)
+            ),
         }
     }
 }

@@ -33,7 +33,8 @@
 
 use crate::complex::Complex;
 use crate::fft::inverse_dft;
-use crate::params::{num, show};
+use crate::param_error::{ParamError, Rule};
+use crate::params::{non_negative, positive};
 use core::f64::consts::{PI, TAU};
 use rand_chacha::rand_core::{RngCore, SeedableRng};
 use rand_chacha::ChaCha20Rng;
@@ -91,7 +92,7 @@ impl SignalParams {
     /// Requires finite values, `Ts > 0`, `duration > 2·ramp`, `ramp ≥ 0`,
     /// `rms ≥ 0`, `0 < f_low < f1 ≤ f2 < f_high ≤ 1/(2 Ts)`, at least one line
     /// k/(N Ts) in [f_low, f_high], and at most [`MAX_SAMPLES`] samples.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let p = self;
         for (name, v, unit) in [
             ("reference_rms", p.rms, "m/s²"),
@@ -104,39 +105,30 @@ impl SignalParams {
             ("Ts", p.ts, "s"),
         ] {
             if !v.is_finite() {
-                return Err(format!("{} must be finite", show(name, v, unit)));
+                return Err(ParamError::new(name, v, unit, Rule::Finite));
             }
         }
-        crate::params::positive("Ts", p.ts, "s")?;
-        if p.rms < 0.0 {
-            return Err(format!("{} must be ≥ 0", show("reference_rms", p.rms, "m/s²")));
-        }
-        if p.ramp < 0.0 {
-            return Err(format!("{} must be ≥ 0", show("reference_ramp", p.ramp, "s")));
-        }
+        positive("Ts", p.ts, "s")?;
+        non_negative("reference_rms", p.rms, "m/s²")?;
+        non_negative("reference_ramp", p.ramp, "s")?;
         if p.duration <= 2.0 * p.ramp {
-            return Err(format!(
-                "{} must be > 2·reference_ramp = {} s",
-                show("reference_duration", p.duration, "s"),
-                num(2.0 * p.ramp)
-            ));
+            let rule = Rule::Above { what: "2·reference_ramp", value: 2.0 * p.ramp };
+            return Err(ParamError::new("reference_duration", p.duration, "s", rule));
         }
         let n = p.duration / p.ts;
         if n.round() > MAX_SAMPLES as f64 {
-            return Err(format!(
-                "{} gives {} samples at Ts = {} s, more than {MAX_SAMPLES}",
-                show("reference_duration", p.duration, "s"),
-                num(n.round()),
-                num(p.ts)
-            ));
+            let rule = Rule::TooManySamples { samples: n.round(), ts: p.ts, max: MAX_SAMPLES };
+            return Err(ParamError::new("reference_duration", p.duration, "s", rule));
         }
-        crate::params::positive("reference_f_low", p.f_low, "Hz")?;
-        let order = |lo: (&str, f64), hi: (&str, f64), strict: bool| -> Result<(), String> {
+        positive("reference_f_low", p.f_low, "Hz")?;
+        let order = |lo: (&'static str, f64), hi: (&'static str, f64), strict: bool| -> Result<(), ParamError> {
             if lo.1 < hi.1 || (!strict && lo.1 == hi.1) {
                 Ok(())
             } else {
-                let rel = if strict { "<" } else { "≤" };
-                Err(format!("{} must be {rel} {} = {} Hz", show(lo.0, lo.1, "Hz"), hi.0, num(hi.1)))
+                let (other, value, unit) = (hi.0, hi.1, "Hz");
+                let rule =
+                    if strict { Rule::Below { other, value, unit } } else { Rule::AtMostOf { other, value, unit } };
+                Err(ParamError::new(lo.0, lo.1, "Hz", rule))
             }
         };
         order(("reference_f_low", p.f_low), ("reference_f1", p.f1), true)?;
@@ -144,21 +136,12 @@ impl SignalParams {
         order(("reference_f2", p.f2), ("reference_f_high", p.f_high), true)?;
         let nyquist = 0.5 / p.ts;
         if p.f_high > nyquist {
-            return Err(format!(
-                "{} must be ≤ the Nyquist frequency 1/(2 Ts) = {} Hz",
-                show("reference_f_high", p.f_high, "Hz"),
-                num(nyquist)
-            ));
+            return Err(ParamError::new("reference_f_high", p.f_high, "Hz", Rule::AtMostNyquist { nyquist }));
         }
         let (lo, hi) = self.line_range();
         if lo > hi {
-            return Err(format!(
-                "{} gives lines every {} Hz, none between reference_f_low = {} Hz and reference_f_high = {} Hz",
-                show("reference_duration", p.duration, "s"),
-                num(1.0 / self.period()),
-                num(p.f_low),
-                num(p.f_high)
-            ));
+            let rule = Rule::NoLines { spacing: 1.0 / self.period(), f_low: p.f_low, f_high: p.f_high };
+            return Err(ParamError::new("reference_duration", p.duration, "s", rule));
         }
         Ok(())
     }

@@ -6,8 +6,7 @@
 
 use dob_control::{ControllerParams, Preset, SignalParams, MAX_MAGNITUDE, SIGNAL_DEFAULT};
 use fmi2_shell::model_description::{
-    boolean, enumeration, input, integer, output, variable_table, DefaultExperiment, EnumItem, EnumType, ModelInfo,
-    Variability,
+    boolean, enumeration, input, integer, output, variable_table, EnumItem, EnumType, ModelInfo, Variability,
 };
 
 /// Values of the `ReferenceSource` enumeration.
@@ -158,13 +157,9 @@ variable_table! {
     REFERENCE_RAMP = 308 => field("reference_ramp", "s", signal.ramp, AT_LEAST_0, "Built-in signal: length of the raised-cosine ramps at both ends (docs/test-signal.md)"),
 }
 
-pub static INFO: ModelInfo = ModelInfo {
-    model_name: "DobController",
-    model_identifier: "DobController",
-    description: "Digital shaking-table controller: integral-compensation feedforward, state feedback and disturbance observer (Iwasaki et al., IFAC 2005, eqs 8-10 and 17-19, Table 2)",
-    author: "shaketable project",
-    version: env!("CARGO_PKG_VERSION"),
-    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 40.0, step_size: 2e-4 },
-    enumerations: ENUMERATIONS,
-    variables: &VARIABLES,
-};
+pub static INFO: ModelInfo = ModelInfo::project(
+    "DobController",
+    "Digital shaking-table controller: integral-compensation feedforward, state feedback and disturbance observer (Iwasaki et al., IFAC 2005, eqs 8-10 and 17-19, Table 2)",
+    ENUMERATIONS,
+    &VARIABLES,
+);

@@ -6,7 +6,7 @@
 //! physics requirement) and the field of [`Settings`] it is read into.
 
 use fmi2_shell::model_description::{
-    calculated, enumeration, input, integer, output, variable_table, DefaultExperiment, EnumItem, EnumType, ModelInfo,
+    calculated, enumeration, input, integer, output, variable_table, EnumItem, EnumType, ModelInfo,
 };
 use table_physics::{
     Accelerometer, BoucWen, EnergyDamage, Limits, LinearSpecimen, LoadCell, PlantParams, Requirement, Specimen,
@@ -196,14 +196,9 @@ variable_table! {
         "Natural frequency of the actuator's oil-column mode (oil stiffness A_a^2/K_a in series with the coupling K_j, eqs 1-7 with the valve flow held)"),
 }
 
-pub static INFO: ModelInfo = ModelInfo {
-    model_name: "ShakingTable",
-    model_identifier: "ShakingTable",
-    description:
-        "Electro-hydraulic uni-axial shaking table with specimen (Iwasaki et al., IFAC 2005, eqs 1-7, Table 1)",
-    author: "shaketable project",
-    version: env!("CARGO_PKG_VERSION"),
-    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 40.0, step_size: 2e-4 },
-    enumerations: ENUMERATIONS,
-    variables: &VARIABLES,
-};
+pub static INFO: ModelInfo = ModelInfo::project(
+    "ShakingTable",
+    "Electro-hydraulic uni-axial shaking table with specimen (Iwasaki et al., IFAC 2005, eqs 1-7, Table 1)",
+    ENUMERATIONS,
+    &VARIABLES,
+);

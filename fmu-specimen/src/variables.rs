@@ -7,7 +7,7 @@
 //! outputs are 0. Value references are explicit and stable.
 
 use fmi2_shell::model_description::{
-    calculated, enumeration, input, integer, output, param, DefaultExperiment, EnumItem, EnumType, ModelInfo, Variable,
+    calculated, enumeration, input, integer, output, param, EnumItem, EnumType, ModelInfo, Variable,
 };
 pub use table_physics::MAX_STOREYS;
 use table_physics::{Requirement, BOUC_WEN_DEFAULT, STOREY_6_6HZ};
@@ -146,13 +146,9 @@ pub static VARIABLES: &[Variable] =
     table!(1 => 0, 2 => 1, 3 => 2, 4 => 3, 5 => 4, 6 => 5, 7 => 6, 8 => 7, 9 => 8, 10 => 9);
 
 /// Specimen.fmu's description: what the shell and the XML are built from.
-pub static INFO: ModelInfo = ModelInfo {
-    model_name: "Specimen",
-    model_identifier: "Specimen",
-    description: "Specimen on the shaking table: an N-storey shear building (linear or Bouc-Wen storeys) driven by the table's motion; base_force is the reaction D on the table (Iwasaki et al., IFAC 2005, eqs 5-7, generalised)",
-    author: "shaketable project",
-    version: env!("CARGO_PKG_VERSION"),
-    default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 40.0, step_size: 2e-4 },
-    enumerations: ENUMERATIONS,
-    variables: VARIABLES,
-};
+pub static INFO: ModelInfo = ModelInfo::project(
+    "Specimen",
+    "Specimen on the shaking table: an N-storey shear building (linear or Bouc-Wen storeys) driven by the table's motion; base_force is the reaction D on the table (Iwasaki et al., IFAC 2005, eqs 5-7, generalised)",
+    ENUMERATIONS,
+    VARIABLES,
+);

@@ -145,6 +145,27 @@ pub struct ModelInfo {
 }
 
 impl ModelInfo {
+    /// One of the project's FMUs, named `name` (its model identifier too). They
+    /// share the author, the version (the workspace's) and the default
+    /// experiment: the paper's 40 s test at the controller's 0.2 ms period.
+    pub const fn project(
+        name: &'static str,
+        description: &'static str,
+        enumerations: &'static [EnumType],
+        variables: &'static [Variable],
+    ) -> ModelInfo {
+        ModelInfo {
+            model_name: name,
+            model_identifier: name,
+            description,
+            author: "shaketable project",
+            version: env!("CARGO_PKG_VERSION"),
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 40.0, step_size: 2e-4 },
+            enumerations,
+            variables,
+        }
+    }
+
     pub fn variable(&self, name: &str) -> Option<&Variable> {
         self.variables.iter().find(|v| v.name == name)
     }

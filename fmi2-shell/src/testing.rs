@@ -12,9 +12,9 @@
 //!   that the harness runs in parallel apart.
 
 use crate::api;
-use crate::ffi::*;
-use crate::model::Model;
+use crate::api::{BaseType, Boolean, Exported, Integer, Real};
 use crate::states::Call;
+use fmi_raw::fmi2::*;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::ffi::{c_char, CStr, CString};
@@ -40,21 +40,25 @@ fn count() {
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
         count();
-        // SAFETY: forwarded contract.
+        // SAFETY: the caller upholds GlobalAlloc::alloc's contract, which is all
+        // `System.alloc` asks for; the arguments are passed on unchanged.
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
         count();
-        // SAFETY: forwarded contract.
+        // SAFETY: the caller upholds GlobalAlloc::alloc_zeroed's contract, which is all
+        // `System.alloc_zeroed` asks for; the arguments are passed on unchanged.
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
         count();
-        // SAFETY: forwarded contract.
+        // SAFETY: the caller upholds GlobalAlloc::realloc's contract, which is all
+        // `System.realloc` asks for; the arguments are passed on unchanged.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: forwarded contract.
+        // SAFETY: the caller upholds GlobalAlloc::dealloc's contract, which is all
+        // `System.dealloc` asks for; the arguments are passed on unchanged.
         unsafe { System.dealloc(ptr, layout) }
     }
 }
@@ -82,11 +86,11 @@ unsafe extern "C" fn record(
 ) {
     // SAFETY: the shell passes NUL-terminated strings that live during the call.
     let s = |p: *const c_char| unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned();
-    MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).push((s(name), status as i32, s(message)));
+    MESSAGES.lock().unwrap_or_else(|e| e.into_inner()).push((s(name), status.0, s(message)));
 }
 
 /// One instance of `M`, driven in process. Calls return the fmi2Status.
-pub struct Driver<M: Model> {
+pub struct Driver<M: Exported> {
     c: fmi2Component,
     name: String,
     _model: PhantomData<M>,
@@ -114,7 +118,7 @@ static CALLBACKS: Callbacks = Callbacks(fmi2CallbackFunctions {
     componentEnvironment: std::ptr::null_mut(),
 });
 
-impl<M: Model> Driver<M> {
+impl<M: Exported> Driver<M> {
     /// fmi2Instantiate for co-simulation with the right GUID; panics if refused.
     pub fn new(name: &str, logging_on: bool) -> Self {
         let n = CString::new(name).expect("no NUL in the name");
@@ -152,47 +156,48 @@ impl<M: Model> Driver<M> {
         unsafe { api::simple::<M>(self.c, call) }
     }
 
-    pub fn set_real(&self, vr: &[u32], x: &[f64]) -> fmi2Status {
+    /// fmi2Set<T> of `x` at `vr`, through the generic entry point.
+    pub fn set<T: BaseType>(&self, vr: &[u32], x: &[T::C]) -> fmi2Status {
         assert_eq!(vr.len(), x.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::set_real::<M>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+        // SAFETY: `self.c` is live, and both slices have vr.len() elements.
+        unsafe { api::set::<M, T>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+    }
+
+    /// fmi2Get<T> of `vr` into `out`, through the generic entry point.
+    pub fn get<T: BaseType>(&self, vr: &[u32], out: &mut [T::C]) -> fmi2Status {
+        assert_eq!(vr.len(), out.len());
+        // SAFETY: `self.c` is live, and both slices have vr.len() writable elements.
+        unsafe { api::get::<M, T>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+    }
+
+    pub fn set_real(&self, vr: &[u32], x: &[f64]) -> fmi2Status {
+        self.set::<Real>(vr, x)
     }
 
     pub fn get_real(&self, vr: &[u32], out: &mut [f64]) -> fmi2Status {
-        assert_eq!(vr.len(), out.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::get_real::<M>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+        self.get::<Real>(vr, out)
     }
 
     pub fn set_integer(&self, vr: &[u32], x: &[i32]) -> fmi2Status {
-        assert_eq!(vr.len(), x.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::set_integer::<M>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+        self.set::<Integer>(vr, x)
     }
 
     pub fn get_integer(&self, vr: &[u32], out: &mut [i32]) -> fmi2Status {
-        assert_eq!(vr.len(), out.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::get_integer::<M>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+        self.get::<Integer>(vr, out)
     }
 
     pub fn set_boolean(&self, vr: &[u32], x: &[bool]) -> fmi2Status {
-        assert_eq!(vr.len(), x.len());
         let raw: Vec<fmi2Boolean> = x.iter().map(|&b| b as fmi2Boolean).collect();
         self.set_boolean_raw(vr, &raw)
     }
 
     /// fmi2SetBoolean with the values as the master passes them (no conversion here).
     pub fn set_boolean_raw(&self, vr: &[u32], x: &[fmi2Boolean]) -> fmi2Status {
-        assert_eq!(vr.len(), x.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::set_boolean::<M>(self.c, vr.as_ptr(), vr.len(), x.as_ptr()) }
+        self.set::<Boolean>(vr, x)
     }
 
     pub fn get_boolean(&self, vr: &[u32], out: &mut [fmi2Boolean]) -> fmi2Status {
-        assert_eq!(vr.len(), out.len());
-        // SAFETY: both slices have vr.len() elements.
-        unsafe { api::get_boolean::<M>(self.c, vr.as_ptr(), vr.len(), out.as_mut_ptr()) }
+        self.get::<Boolean>(vr, out)
     }
 
     pub fn do_step(&self, t: f64, h: f64) -> fmi2Status {
@@ -201,7 +206,7 @@ impl<M: Model> Driver<M> {
     }
 }
 
-impl<M: Model> Drop for Driver<M> {
+impl<M: Exported> Drop for Driver<M> {
     fn drop(&mut self) {
         // SAFETY: the instance is live and freed once, here.
         unsafe { api::free_instance::<M>(self.c) }

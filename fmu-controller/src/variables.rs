@@ -140,7 +140,7 @@ variable_table! {
     LOAD_CELL_Q_F2 = 235 => field("load_cell_q_f2", "Hz", ctrl.compensator.load_cell_q_f2, CORNER,
         "load_cell: corner of the second Q factor B(f; 3, 1); below the Nyquist frequency 1/(2 Ts)"),
     DOB_CORRECTED_Q_F = 236 => field("dob_corrected_q_f", "Hz", ctrl.compensator.corrected_q_f, CORNER,
-        "dob_corrected: corner of Q = B(f; 8, 3); above about 150-200 Hz the observer loop goes unstable"),
+        "dob_corrected: corner of Q = B(f; 9, 4); above about 150 Hz the observer loop goes unstable"),
     DOB_CORRECTED_PISTON_POLE = 237 => field("dob_corrected_piston_pole", "Hz", ctrl.compensator.corrected_piston_pole_hz, CORNER,
         "dob_corrected: double pole on the Y_p channel that makes g_pm = M_a s^2 + C_af s proper"),
     // Reference.

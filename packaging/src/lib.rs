@@ -2,20 +2,57 @@
 //!
 //! The call chain, as run by `cargo run --release -p packaging`:
 //! [`cargo::build_release`] builds the libraries listed in [`fmus::FMUS`];
-//! [`library::FmuLibrary`] loads each and checks it (symbols, the XML it exports,
+//! [`library::FmuLibrary`] loads each through the `fmi-raw` importer and checks it (symbols, the XML it exports,
 //! a probe of every value reference); [`html::index_html`] writes its
 //! documentation page; [`archive::zip_bytes`] zips it all, reproducibly.
-//! [`package`] does this for one FMU.
+//! [`package`] does this for one FMU. With `--portable` the libraries come
+//! from cargo-zigbuild for glibc 2.17 and [`symbols`] refuses any that needs
+//! more; `--add-binary` adds libraries built on other platforms
+//! ([`platforms`]).
 
 pub mod archive;
 pub mod cargo;
 pub mod fmus;
 pub mod html;
+pub mod icon;
 pub mod import;
 pub mod library;
+pub mod platforms;
+pub mod symbols;
 
 use fmus::FmuCrate;
-use std::path::PathBuf;
+use platforms::AddedBinaries;
+use std::path::{Path, PathBuf};
+
+/// The workspace root (packaging/ sits directly in it).
+pub fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
+/// Cargo's target directory: `$CARGO_TARGET_DIR` when set and not empty, else
+/// `<workspace>/target`.
+pub fn target_dir() -> PathBuf {
+    match std::env::var_os("CARGO_TARGET_DIR") {
+        Some(t) if !t.is_empty() => PathBuf::from(t),
+        _ => workspace_root().join("target"),
+    }
+}
+
+/// Where the packaged FMUs are, `<target>/fmu`: [`package`] writes them there,
+/// and the runner, the benchmarks and the conformance suite load them from there.
+pub fn fmu_dir() -> PathBuf {
+    target_dir().join("fmu")
+}
+
+/// How to package: the build the Linux libraries come from, and the
+/// libraries of other platforms to add.
+#[derive(Debug, Clone)]
+pub struct Options {
+    pub build: cargo::Build,
+    pub added: Vec<AddedBinaries>,
+    /// Where the archives go (`target/fmu` by default).
+    pub out_dir: PathBuf,
+}
 
 /// What [`package`] produced, for the summary.
 #[derive(Debug, Clone)]
@@ -30,6 +67,8 @@ pub struct Packaged {
     pub variables: usize,
     /// Values read back through fmi2Get* by the probe.
     pub values_read: usize,
+    /// The platforms of its binaries, as its documentation names them.
+    pub platforms: Vec<String>,
 }
 
 /// Checks an XML that came out of a library: it parses, it passes the FMI
@@ -55,15 +94,11 @@ pub fn check_xml(xml: &str, model_identifier: &str) -> Result<model_description:
     }
 }
 
-/// Checks and packages one built FMU into `<target>/fmu/<modelIdentifier>.fmu`.
-pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate) -> Result<Packaged, Vec<String>> {
+/// Checks and packages one built FMU into `<out_dir>/<modelIdentifier>.fmu`.
+pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate, options: &Options) -> Result<Packaged, Vec<String>> {
     let one = |e: String| vec![e];
-    let lib_path = cargo::library_path(ws, fmu);
+    let lib_path = cargo::library_path(ws, fmu, &options.build);
     let lib = library::FmuLibrary::load(&lib_path).map_err(one)?;
-    let missing = lib.missing_functions();
-    if !missing.is_empty() {
-        return Err(vec![format!("{} does not export {}", lib_path.display(), missing.join(", "))]);
-    }
     let xml = lib.model_description_xml().map_err(one)?;
     let md = check_xml(&xml, fmu.model_identifier)?;
     eprintln!("packaging: {}: probing every value reference", fmu.model_identifier);
@@ -75,12 +110,30 @@ pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate) -> Result<Packaged, Vec<St
     if fragment.is_none() {
         eprintln!("packaging: {}: no {}, the page has no model section", fmu.model_identifier, fragment_path.display());
     }
-    let html = html::index_html(&md, fragment.as_deref());
     let so = std::fs::read(&lib_path).map_err(|e| one(format!("{}: {e}", lib_path.display())))?;
-    let zip = archive::zip_bytes(&archive::fmu_entries(fmu.model_identifier, &xml, so, &html)).map_err(one)?;
+    if let cargo::Build::Portable { .. } = options.build {
+        symbols::check_glibc_floor(&so, symbols::GLIBC_FLOOR)
+            .map_err(|e| one(format!("{}: {e}", lib_path.display())))?;
+    }
+    let mut binaries = vec![platforms::linux_binary(so).map_err(|e| one(format!("{}: {e}", lib_path.display())))?];
+    let mut added = options.added.clone();
+    added.sort_by_key(|a| a.platform);
+    for a in &added {
+        binaries.push(platforms::added_binary(fmu, a).map_err(one)?);
+    }
+    let lines: Vec<String> = binaries.iter().map(|b| b.description.clone()).collect();
+    let html = html::index_html(&md, fragment.as_deref(), &lines);
+    let platforms = lines;
+    let files: Vec<(&str, &str, Vec<u8>)> = binaries.into_iter().map(|b| (b.dir, b.extension, b.bytes)).collect();
+    let mut entries = archive::fmu_entries(fmu.model_identifier, &xml, &files, &html);
+    if let Some(part) = icon::Part::of(fmu.model_identifier) {
+        let data = icon::model_png(part).map_err(one)?;
+        entries.insert(1, archive::Entry { name: "model.png".into(), data, executable: false });
+    }
+    let zip = archive::zip_bytes(&entries).map_err(one)?;
 
-    let dir = ws.target_dir.join("fmu");
-    std::fs::create_dir_all(&dir).map_err(|e| one(format!("{}: {e}", dir.display())))?;
+    let dir = &options.out_dir;
+    std::fs::create_dir_all(dir).map_err(|e| one(format!("{}: {e}", dir.display())))?;
     let path = dir.join(format!("{}.fmu", fmu.model_identifier));
     std::fs::write(&path, &zip).map_err(|e| one(format!("{}: {e}", path.display())))?;
     Ok(Packaged {
@@ -89,5 +142,6 @@ pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate) -> Result<Packaged, Vec<St
         guid: md.guid.clone(),
         variables: md.model_variables.variables.len(),
         values_read,
+        platforms,
     })
 }

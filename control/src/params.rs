@@ -9,7 +9,8 @@
 //! (`K_ad`, …, `Ts`, `omega_l`, …, `dob_A_a`, …) and quote its value, e.g.
 //! `"Ts = 0 s must be > 0"`.
 
-use crate::compensator::CompensatorParams;
+use crate::compensator::{CompensatorParams, COMPENSATOR_DEFAULT};
+use crate::param_error::{ParamError, Rule};
 use core::f64::consts::PI;
 use serde::{Deserialize, Serialize};
 
@@ -31,7 +32,7 @@ impl Preset {
     pub const ALL: [Preset; 2] = [Preset::Paper, Preset::Tuned];
 
     /// `(A_I, V_I, B)` of this preset.
-    pub fn feedforward_gains(self) -> (f64, f64, f64) {
+    pub const fn feedforward_gains(self) -> (f64, f64, f64) {
         match self {
             Preset::Paper => (0.008, 0.12, 0.25),
             Preset::Tuned => (0.0369, 0.177, 0.025),
@@ -85,22 +86,26 @@ pub struct DobParams {
     pub c_al: f64,
 }
 
+/// Table 1 and the paper's filter corners: the DOB's defaults.
+pub const DOB_DEFAULT: DobParams = DobParams {
+    omega_l: 2.0 * PI * 250.0,
+    omega_a: 2.0 * PI * 0.5,
+    omega_b: 2.0 * PI * 500.0,
+    a_a: 6.18e-3,
+    m_a: 190.0,
+    m_t: 2700.0,
+    c_af: 3.91e3,
+    k_sv: 4.01e-4,
+    omega_sv: 343.0,
+    zeta_sv: 1.42,
+    k_a: 1.42e-13,
+    c_al: 9.37e-12,
+};
+
 impl Default for DobParams {
+    /// [`DOB_DEFAULT`].
     fn default() -> Self {
-        DobParams {
-            omega_l: 2.0 * PI * 250.0,
-            omega_a: 2.0 * PI * 0.5,
-            omega_b: 2.0 * PI * 500.0,
-            a_a: 6.18e-3,
-            m_a: 190.0,
-            m_t: 2700.0,
-            c_af: 3.91e3,
-            k_sv: 4.01e-4,
-            omega_sv: 343.0,
-            zeta_sv: 1.42,
-            k_a: 1.42e-13,
-            c_al: 9.37e-12,
-        }
+        DOB_DEFAULT
     }
 }
 
@@ -147,7 +152,7 @@ pub struct ControllerParams {
 
 impl ControllerParams {
     /// Table 2 with the given preset's `A_I`, `V_I`, `B`, and default DOB.
-    pub fn from_preset(preset: Preset) -> Self {
+    pub const fn from_preset(preset: Preset) -> Self {
         let (a_i, v_i, b) = preset.feedforward_gains();
         ControllerParams {
             k_ad: 160.0,
@@ -165,18 +170,18 @@ impl ControllerParams {
             a_i,
             v_i,
             ts: 2e-4,
-            dob: DobParams::default(),
-            compensator: CompensatorParams::default(),
+            dob: DOB_DEFAULT,
+            compensator: COMPENSATOR_DEFAULT,
         }
     }
 
     /// Check every parameter; `Err` names the first offending one by its FMU
     /// variable name and quotes its value and the requirement.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let p = self;
         let d = &p.dob;
         // Finite everywhere first, so the comparisons below are meaningful.
-        let all: [(&str, f64, &str); 27] = [
+        let all: [(&'static str, f64, &'static str); 27] = [
             ("K_ad", p.k_ad, "V/m"),
             ("K_ta", p.k_ta, "V·s²/m"),
             ("K_pr", p.k_pr, "V/Pa"),
@@ -207,20 +212,17 @@ impl ControllerParams {
         ];
         for (name, v, unit) in all {
             if !v.is_finite() {
-                return Err(format!("{} must be finite", show(name, v, unit)));
+                return Err(ParamError::new(name, v, unit, Rule::Finite));
             }
             // Beyond these, products of parameters overflow or underflow and the
             // Tustin coefficients are meaningless; no real controller is near them.
             if v != 0.0 && !(MIN_MAGNITUDE..=MAX_MAGNITUDE).contains(&v.abs()) {
-                return Err(format!(
-                    "{} is outside the magnitudes {MIN_MAGNITUDE:e} to {MAX_MAGNITUDE:e} the controller can be discretised with",
-                    show(name, v, unit)
-                ));
+                return Err(ParamError::new(name, v, unit, Rule::Magnitude));
             }
         }
         positive("Ts", p.ts, "s")?;
         if p.ts < MIN_TS {
-            return Err(format!("{} must be at least {MIN_TS:e} s", show("Ts", p.ts, "s")));
+            return Err(ParamError::new("Ts", p.ts, "s", Rule::AtLeast(MIN_TS)));
         }
         let nyquist = PI / p.ts;
         // A corner this far below the sampling rate rounds away in the Tustin
@@ -241,12 +243,8 @@ impl ControllerParams {
                 } else {
                     rate
                 };
-                return Err(format!(
-                    "{} is too slow for Ts = {} s: its rate times Ts is {:e}, below {MIN_RATE_TIMES_TS:e}",
-                    show(name, value, unit),
-                    num(p.ts),
-                    rate * p.ts
-                ));
+                let rule = Rule::TooSlow { ts: p.ts, rate_times_ts: rate * p.ts };
+                return Err(ParamError::new(name, value, unit, rule));
             }
         }
         positive("tau_int", p.tau_int, "s")?;
@@ -259,11 +257,8 @@ impl ControllerParams {
         below("omega_l", d.omega_l, nyquist)?;
         positive("omega_a", d.omega_a, "rad/s")?;
         if d.omega_a >= d.omega_b {
-            return Err(format!(
-                "{} must be < omega_b = {} rad/s",
-                show("omega_a", d.omega_a, "rad/s"),
-                num(d.omega_b)
-            ));
+            let rule = Rule::Below { other: "omega_b", value: d.omega_b, unit: "rad/s" };
+            return Err(ParamError::new("omega_a", d.omega_a, "rad/s", rule));
         }
         below("omega_b", d.omega_b, nyquist)?;
         positive("dob_A_a", d.a_a, "m²")?;
@@ -317,26 +312,26 @@ pub(crate) fn num(v: f64) -> String {
     }
 }
 
-pub(crate) fn positive(name: &str, v: f64, unit: &str) -> Result<(), String> {
+pub(crate) fn positive(name: &'static str, v: f64, unit: &'static str) -> Result<(), ParamError> {
     if v > 0.0 {
         Ok(())
     } else {
-        Err(format!("{} must be > 0", show(name, v, unit)))
+        Err(ParamError::new(name, v, unit, Rule::Positive))
     }
 }
 
-fn non_negative(name: &str, v: f64, unit: &str) -> Result<(), String> {
+pub(crate) fn non_negative(name: &'static str, v: f64, unit: &'static str) -> Result<(), ParamError> {
     if v >= 0.0 {
         Ok(())
     } else {
-        Err(format!("{} must be ≥ 0", show(name, v, unit)))
+        Err(ParamError::new(name, v, unit, Rule::NonNegative))
     }
 }
 
-fn below(name: &str, v: f64, nyquist: f64) -> Result<(), String> {
+fn below(name: &'static str, v: f64, nyquist: f64) -> Result<(), ParamError> {
     if v < nyquist {
         Ok(())
     } else {
-        Err(format!("{} must be below the Nyquist frequency π/Ts = {} rad/s", show(name, v, "rad/s"), num(nyquist)))
+        Err(ParamError::new(name, v, "rad/s", Rule::BelowNyquist { nyquist }))
     }
 }

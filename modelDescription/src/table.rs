@@ -145,6 +145,27 @@ pub struct ModelInfo {
 }
 
 impl ModelInfo {
+    /// One of the project's FMUs, named `name` (its model identifier too). They
+    /// share the author, the version (the workspace's) and the default
+    /// experiment: the paper's 40 s test at the controller's 0.2 ms period.
+    pub const fn project(
+        name: &'static str,
+        description: &'static str,
+        enumerations: &'static [EnumType],
+        variables: &'static [Variable],
+    ) -> ModelInfo {
+        ModelInfo {
+            model_name: name,
+            model_identifier: name,
+            description,
+            author: "shaketable project",
+            version: env!("CARGO_PKG_VERSION"),
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 40.0, step_size: 2e-4 },
+            enumerations,
+            variables,
+        }
+    }
+
     pub fn variable(&self, name: &str) -> Option<&Variable> {
         self.variables.iter().find(|v| v.name == name)
     }
@@ -169,35 +190,3 @@ pub const LOG_CATEGORIES: &[(&str, &str)] = &[
     ("logStatusPending", "Log messages with status fmi2Pending"),
     ("logAll", "Log all messages"),
 ];
-
-/// A Real variable. Outputs and calculated parameters get `initial="calculated"`;
-/// an empty `unit` means dimensionless (no unit attribute).
-pub const fn real(
-    vr: u32,
-    name: &'static str,
-    unit: &'static str,
-    start: Option<f64>,
-    causality: Causality,
-    variability: Variability,
-    description: &'static str,
-) -> Variable {
-    let initial = match causality {
-        Causality::Output | Causality::CalculatedParameter => Some(Initial::Calculated),
-        _ => None,
-    };
-    Variable {
-        vr,
-        name,
-        kind: Kind::Real { unit: if unit.is_empty() { None } else { Some(unit) }, start, min: None, max: None },
-        causality,
-        variability,
-        initial,
-        description,
-        depends_on: None,
-    }
-}
-
-/// A fixed Real parameter with its start value.
-pub const fn param(vr: u32, name: &'static str, unit: &'static str, start: f64, description: &'static str) -> Variable {
-    real(vr, name, unit, Some(start), Causality::Parameter, Variability::Fixed, description)
-}

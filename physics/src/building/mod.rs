@@ -35,7 +35,9 @@
 
 use crate::element::bouc_wen::BoucWen;
 use crate::element::{self, ElementState};
-use crate::params::{finite, non_negative, positive};
+use crate::param_error::{check, ParamError, Requirement};
+use crate::params::{finite, positive};
+use crate::specimen::SPECIMEN_6_6HZ;
 use serde::{Deserialize, Serialize};
 use step::{BuildingModel, BuildingSystem, StepCache};
 
@@ -60,7 +62,8 @@ pub struct Storey {
 
 /// The paper's 6.6 Hz specimen as one storey: M_b = 590 kg, K_b = 1e6 N/m,
 /// C_b = 48.71 N·s/m (Table 1, specimen 2, as docs/paper-reading.md#k_b reads it).
-pub const STOREY_6_6HZ: Storey = Storey { mass: 590.0, stiffness: 1.00e6, damping: 48.71, hysteresis: None };
+pub const STOREY_6_6HZ: Storey =
+    Storey { mass: SPECIMEN_6_6HZ.m_b, stiffness: SPECIMEN_6_6HZ.k_b, damping: SPECIMEN_6_6HZ.c_b, hysteresis: None };
 
 /// The building: its storeys from the table up.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -77,18 +80,18 @@ impl Building {
 
     /// Checks the parameters. Errors name the FMU variable of the storey
     /// (`m_3`, `k_3`, `c_3`, `yield_drift_3`, `bouc_wen_*`).
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ParamError> {
         let n = self.storeys.len();
-        if !(1..=MAX_STOREYS).contains(&n) {
-            return Err(format!("storeys = {n} must be in 1..={MAX_STOREYS}"));
-        }
+        check("storeys", n as f64, "", Requirement::Count(1, MAX_STOREYS))?;
         for (i, s) in self.storeys.iter().enumerate() {
-            let i = i + 1;
-            positive(&format!("m_{i}"), s.mass, "kg")?;
-            positive(&format!("k_{i}"), s.stiffness, "N/m")?;
-            non_negative(&format!("c_{i}"), s.damping, "N.s/m")?;
+            let storey = |field, value, unit, req| {
+                check(field, value, unit, req).map_err(|e| ParamError { index: Some(i + 1), ..e })
+            };
+            storey("m", s.mass, "kg", Requirement::Positive)?;
+            storey("k", s.stiffness, "N/m", Requirement::Positive)?;
+            storey("c", s.damping, "N.s/m", Requirement::NonNegative)?;
             if let Some(law) = &s.hysteresis {
-                positive(&format!("yield_drift_{i}"), law.yield_displacement, "m")?;
+                storey("yield_drift", law.yield_displacement, "m", Requirement::Positive)?;
                 law.validate()?;
             }
         }

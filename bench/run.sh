@@ -39,7 +39,7 @@ if [ $# -eq 0 ]; then
     bench/instructions.sh
 
     echo "== cargo run --release -- paper"
-    cargo build --release -p shaketable  # build outside the timing
+    cargo build --release -p runner  # build outside the timing
     start=$(date +%s.%N)
     cargo run --release -- paper --out "$target/bench/paper"
     end=$(date +%s.%N)

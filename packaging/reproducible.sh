@@ -2,7 +2,7 @@
 # Two builds of one commit give the same library, byte for byte: builds
 # DobController's library again in a fresh target directory and compares it
 # with target/release's (built by `cargo test --workspace --release` before).
-# Its XML's generationDateAndTime is the commit's date (modelDescription/build.rs),
+# Its XML's generationDateAndTime is the commit's date (model-description/build.rs),
 # so nothing in the binary depends on when or where it was built.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)

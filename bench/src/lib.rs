@@ -650,21 +650,21 @@ pub fn record(s: Specimen, dob: bool) -> Recording {
     rec
 }
 
-/// The runner's own master (`shaketable::master::Stepper`, as `shaketable run`
+/// The runner's own master (`runner::master::Stepper`, as `shaketable run`
 /// drives the packaged FMUs: every recorded output exchanged, the load cell
 /// connected, errors checked at every call), Gauss–Seidel on the built-in
 /// reference.
 pub struct RunnerMaster {
-    plant: shaketable::fmu::Fmu,
-    controller: shaketable::fmu::Fmu,
-    plant_params: Vec<(u32, shaketable::fmu::Value)>,
-    controller_params: Vec<(u32, shaketable::fmu::Value)>,
+    plant: runner::fmu::Fmu,
+    controller: runner::fmu::Fmu,
+    plant_params: Vec<(u32, runner::fmu::Value)>,
+    controller_params: Vec<(u32, runner::fmu::Value)>,
 }
 
 impl RunnerMaster {
     /// Loads the packaged FMUs and types the scenario's parameters against them.
     pub fn new(sc: &Scenario) -> Result<RunnerMaster, String> {
-        use shaketable::fmu::{Fmu, Value as V};
+        use runner::fmu::{Fmu, Value as V};
         let load = |name: &str| Fmu::load(&packaging::import::fmu_path(name)?).map_err(|e| format!("{e:#}"));
         let (plant, controller) = (load("ShakingTable")?, load("DobController")?);
         let typed = |f: &Fmu, name: &str, v: Value| -> Result<(u32, V), String> {
@@ -693,7 +693,7 @@ impl RunnerMaster {
     /// windows of [`WINDOW`] steps from t = 0; starting a window
     /// (instantiation, initialization) is not timed.
     pub fn time(&self, iters: u64) -> Result<std::time::Duration, String> {
-        use shaketable::master::{MasterKind, Setup, Stepper};
+        use runner::master::{MasterKind, Setup, Stepper};
         let setup = Setup {
             plant: &self.plant,
             controller: &self.controller,

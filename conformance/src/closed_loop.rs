@@ -9,14 +9,14 @@ use crate::{Fmu, Instance, OK, WARNING};
 pub const H: f64 = 2e-4;
 
 /// Plant output → controller input, by name: the connections of the runner's
-/// table (`shaketable::coupling`, read from `ssp/ThreeFmu/SystemStructure.ssd`).
+/// table (`runner::coupling`, read from `ssp/ThreeFmu/SystemStructure.ssd`).
 pub fn sensors() -> Vec<(&'static str, &'static str)> {
-    shaketable::coupling::sensors().unwrap_or_else(|e| panic!("{e}"))
+    runner::coupling::sensors().unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Controller output → plant input: the valve command.
 pub fn command() -> (&'static str, &'static str) {
-    shaketable::coupling::command().unwrap_or_else(|e| panic!("{e}"))
+    runner::coupling::command().unwrap_or_else(|e| panic!("{e}"))
 }
 
 /// Parameters of one closed-loop run, set in initialization mode.

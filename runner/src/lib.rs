@@ -1,4 +1,4 @@
-//! The `shaketable` library: runs the shaking-table FMUs (`target/fmu/ShakingTable.fmu`
+//! The runner library (its binary is `shaketable`): runs the shaking-table FMUs (`target/fmu/ShakingTable.fmu`
 //! and `DobController.fmu`) through an FMI 2.0 co-simulation master and
 //! reproduces the experiments of Iwasaki et al. (IFAC 2005).
 //!

@@ -1,7 +1,7 @@
 //! `shaketable`, the command line: parses the arguments and calls the
 //! library (`src/lib.rs`), which holds the master, the batch and the reports.
 
-use shaketable::{batch, calibrate, fmu, master, packaging, pilot, plots, reference, report, scenario, summary};
+use runner::{batch, calibrate, fmu, master, packaging, pilot, plots, reference, report, scenario, summary};
 
 use anyhow::{Context, Result};
 use batch::{Baselines, Batch};

@@ -18,14 +18,15 @@ pub const CONTROLLER_FMU: &str = "DobController.fmu";
 pub const SPECIMEN_FMU: &str = "Specimen.fmu";
 
 /// Crates whose sources end up in the FMUs (relative to the workspace root).
-const SOURCE_DIRS: [&str; 8] = [
+const SOURCE_DIRS: [&str; 9] = [
     "fmu-plant",
     "fmu-controller",
     "fmu-specimen",
-    "physics",
-    "control",
+    "table-physics",
+    "dob-control",
+    "fmi-raw",
     "fmi2-shell",
-    "modelDescription",
+    "model-description",
     "packaging",
 ];
 
@@ -140,17 +141,17 @@ mod tests {
         let root = tempfile::tempdir().unwrap();
         let fmus = root.path().join("fmus");
         std::fs::create_dir_all(&fmus).unwrap();
-        std::fs::create_dir_all(root.path().join("physics/src")).unwrap();
-        std::fs::write(root.path().join("physics/src/lib.rs"), "old").unwrap();
+        std::fs::create_dir_all(root.path().join("table-physics/src")).unwrap();
+        std::fs::write(root.path().join("table-physics/src/lib.rs"), "old").unwrap();
         let past = SystemTime::now() - std::time::Duration::from_secs(100);
-        let f = std::fs::File::options().write(true).open(root.path().join("physics/src/lib.rs")).unwrap();
+        let f = std::fs::File::options().write(true).open(root.path().join("table-physics/src/lib.rs")).unwrap();
         f.set_modified(past).unwrap();
         for n in [PLANT_FMU, CONTROLLER_FMU] {
             std::fs::write(fmus.join(n), "zip").unwrap();
         }
         assert_eq!(staleness(&fmus, root.path()), None);
-        std::fs::write(root.path().join("physics/src/lib.rs"), "new").unwrap();
-        let f = std::fs::File::options().write(true).open(root.path().join("physics/src/lib.rs")).unwrap();
+        std::fs::write(root.path().join("table-physics/src/lib.rs"), "new").unwrap();
+        let f = std::fs::File::options().write(true).open(root.path().join("table-physics/src/lib.rs")).unwrap();
         f.set_modified(SystemTime::now() + std::time::Duration::from_secs(100)).unwrap();
         assert!(staleness(&fmus, root.path()).unwrap().contains("lib.rs is newer"));
     }

@@ -37,7 +37,7 @@ def _runner_sources():
 
 
 def runner_binary():
-    """target/release/shaketable, built by `cargo build --release -p shaketable` if missing or stale.
+    """target/release/shaketable, built by `cargo build --release -p runner` if missing or stale.
 
     tests/run.sh's `cargo test --workspace --release` has built it already, so
     normally nothing is run (cargo itself is not asked: a `-p` build may
@@ -54,10 +54,10 @@ def runner_binary():
     cargo = shutil.which("cargo")
     if not cargo:
         raise FileNotFoundError(f"{exe} is {'stale' if exe.is_file() else 'missing'} and cargo is not on PATH")
-    r = subprocess.run([cargo, "build", "--release", "--quiet", "-p", "shaketable"],
+    r = subprocess.run([cargo, "build", "--release", "--quiet", "-p", "runner"],
                        cwd=ROOT, capture_output=True, text=True, timeout=1800)
     if r.returncode != 0:
-        raise RuntimeError(f"cargo build --release -p shaketable failed:\n{r.stderr[-4000:]}")
+        raise RuntimeError(f"cargo build --release -p runner failed:\n{r.stderr[-4000:]}")
     return exe
 
 

@@ -76,7 +76,7 @@ def test_reference_seed_changes_signal(controller_fmu):
 
 
 def _ramp_weight(n, ramp=2.0, ts=TS):
-    """docs/test-signal.md raised-cosine ramps, as control/src/signal.rs writes them:
+    """docs/test-signal.md raised-cosine ramps, as dob-control/src/signal.rs writes them:
     w(k) = h(k Ts) h((N - k) Ts), h(tau) = (1 - cos(pi tau/ramp))/2 for tau < ramp, else 1."""
     k = np.arange(n)
     tau0, tau1 = k * ts, (n - k) * ts

@@ -58,7 +58,7 @@ def test_start_values_are_table1(plant_fmu):
 
 def test_simulate_fmu_open_loop_steady_velocity(plant_fmu):
     # fmpy's own master: valve_command = 0.1 V held from t = 0 for 2 s.
-    # Tolerance: as in the Rust test (physics/tests/physics.rs,
+    # Tolerance: as in the Rust test (table-physics/tests/physics.rs,
     # steady_piston_velocity_matches_closed_form): the slowest transients are
     # the valve pole at 141 rad/s and the oil-column mode (decay rate
     # zeta*omega ~ 22 1/s), after 2 s below e^-44 ~ 1e-19, so only rounding

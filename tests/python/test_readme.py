@@ -49,7 +49,7 @@ def run(argv, **kw):
 def runner(args, tmp):
     """`shaketable ARGS` through the built binary (what `cargo run --release --` runs), 2 s, into tmp."""
     if not RUNNER.is_file():
-        pytest.fail(f"{RUNNER} is missing: cargo build --release -p shaketable", pytrace=False)
+        pytest.fail(f"{RUNNER} is missing: cargo build --release -p runner", pytrace=False)
     args = [str(RECORD) if a == "record.AT2" else a for a in args]
     if args and args[0] in ("paper", "run"):
         for opt in ("--out", "--duration"):

@@ -80,9 +80,54 @@ pub fn unit(name: &str) -> Option<&'static UnitDef> {
     UNITS.iter().find(|u| u.name == name)
 }
 
+/// A display unit of a unit (FMI 2.0 §2.2.2 `DisplayUnit`): value shown =
+/// `factor` × value in the unit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DisplayUnit {
+    /// The unit it displays, as in [`UNITS`].
+    pub unit: &'static str,
+    /// Its name, e.g. `"mm"`.
+    pub name: &'static str,
+    pub factor: f64,
+}
+
+/// Standard gravity [m/s²], for accelerations shown in g.
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// The units test engineers read: table and piston motion in mm and mm/s,
+/// accelerations in g, pressure in bar, forces in kN, angular frequencies in
+/// Hz. Each is the default `displayUnit` of every variable of its unit; the
+/// values the FMUs exchange stay SI.
+pub const DISPLAY_UNITS: &[DisplayUnit] = &[
+    DisplayUnit { unit: "m", name: "mm", factor: 1e3 },
+    DisplayUnit { unit: "m/s", name: "mm/s", factor: 1e3 },
+    DisplayUnit { unit: "m/s2", name: "g", factor: 1.0 / STANDARD_GRAVITY },
+    DisplayUnit { unit: "Pa", name: "bar", factor: 1e-5 },
+    DisplayUnit { unit: "N", name: "kN", factor: 1e-3 },
+    DisplayUnit { unit: "rad/s", name: "Hz", factor: 1.0 / (2.0 * std::f64::consts::PI) },
+];
+
+/// The display unit of unit `name`, if it has one.
+pub fn display_unit(name: &str) -> Option<&'static DisplayUnit> {
+    DISPLAY_UNITS.iter().find(|d| d.unit == name)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn display_units_belong_to_defined_units_once() {
+        for (i, d) in DISPLAY_UNITS.iter().enumerate() {
+            assert!(unit(d.unit).is_some(), "{} displays an undefined unit {}", d.name, d.unit);
+            assert!(DISPLAY_UNITS[..i].iter().all(|e| e.unit != d.unit), "{} has two display units", d.unit);
+            assert!(d.factor.is_finite() && d.factor > 0.0);
+        }
+        // 1 bar = 1e5 Pa; 1 g = 9.80665 m/s²; 2π rad/s = 1 Hz.
+        assert_eq!(display_unit("Pa").unwrap().factor * 1e5, 1.0);
+        assert!((display_unit("m/s2").unwrap().factor * STANDARD_GRAVITY - 1.0).abs() < 1e-15);
+        assert!((display_unit("rad/s").unwrap().factor * 2.0 * std::f64::consts::PI - 1.0).abs() < 1e-15);
+    }
 
     #[test]
     fn names_are_unique() {

@@ -137,6 +137,15 @@ pub fn used_units(info: &ModelInfo) -> Vec<&'static UnitDef> {
     used
 }
 
+/// The `<Unit>` element of a unit: its base unit and its display unit.
+pub fn unit_xml(u: &UnitDef) -> UnitXml {
+    let display_units = units::display_unit(u.name)
+        .map(|d| DisplayUnitXml { name: d.name.into(), factor: Some(d.factor), offset: None })
+        .into_iter()
+        .collect();
+    UnitXml { name: u.name.into(), base_unit: Some(base_unit(u)), display_units }
+}
+
 /// The `BaseUnit` element of a unit: non-zero exponents, factor only if not 1.
 pub fn base_unit(u: &UnitDef) -> BaseUnit {
     let nz = |e: i32| (e != 0).then_some(e);
@@ -209,7 +218,7 @@ fn describe(info: &ModelInfo, guid: &str) -> ParsedDescription {
         number_of_event_indicators: Some(0),
         co_simulation: Some(co_simulation(info.model_identifier)),
         unit_definitions: (!units.is_empty()).then(|| UnitDefinitions {
-            units: units.iter().map(|u| UnitXml { name: u.name.into(), base_unit: Some(base_unit(u)) }).collect(),
+            units: units.iter().map(|u| unit_xml(u)).collect(),
         }),
         type_definitions: (!info.enumerations.is_empty()).then(|| TypeDefinitions {
             simple_types: info
@@ -261,7 +270,8 @@ fn scalar_variable(v: &crate::table::Variable) -> ScalarVariable {
     };
     match v.kind {
         Kind::Real { unit, start, min, max } => {
-            sv.real = Some(RealXml { declared_type: None, unit: unit.map(Into::into), start, min, max })
+            let display_unit = unit.and_then(units::display_unit).map(|d| d.name.into());
+            sv.real = Some(RealXml { declared_type: None, unit: unit.map(Into::into), display_unit, start, min, max })
         }
         Kind::Integer { start, min, max } => sv.integer = Some(IntegerXml { start, min, max }),
         Kind::Boolean { start } => sv.boolean = Some(BooleanXml { start }),

@@ -5,7 +5,7 @@
 //! repeated.
 
 use super::schema::*;
-use super::{base_unit, causality_name, co_simulation, initial_name, used_units, variability_name};
+use super::{causality_name, co_simulation, initial_name, unit_xml, used_units, variability_name};
 use super::{effective_initial, generation_date_and_time, GENERATION_TOOL};
 use crate::table::{Causality, Initial, Kind, ModelInfo, Variable, LOG_CATEGORIES};
 
@@ -31,7 +31,7 @@ pub fn check_matches(info: &ModelInfo, guid: &str, parsed: &ParsedDescription) -
     }
 
     let units: Vec<UnitXml> =
-        used_units(info).iter().map(|u| UnitXml { name: u.name.into(), base_unit: Some(base_unit(u)) }).collect();
+        used_units(info).iter().map(|u| unit_xml(u)).collect();
     d.eq("UnitDefinitions", &p.unit_definitions.as_ref().map_or(&[][..], |u| &u.units[..]), &&units[..]);
 
     let types = p.type_definitions.as_ref().map_or(&[][..], |t| &t.simple_types[..]);
@@ -104,6 +104,8 @@ fn check_variable(d: &mut Diffs, sv: &ScalarVariable, v: &Variable) {
         (Kind::Real { unit, start, min, max }, ScalarVariable { real: Some(r), .. }) => {
             d.eq(&format!("{c}: declaredType"), &r.declared_type.as_deref(), &None);
             d.eq(&format!("{c}: unit"), &r.unit.as_deref(), &unit);
+            let display = unit.and_then(crate::units::display_unit).map(|u| u.name);
+            d.eq(&format!("{c}: displayUnit"), &r.display_unit.as_deref(), &display);
             d.real(&format!("{c}: start"), r.start, start);
             d.real(&format!("{c}: min"), r.min, min);
             d.real(&format!("{c}: max"), r.max, max);

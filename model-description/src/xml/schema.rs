@@ -110,6 +110,21 @@ pub struct UnitXml {
     /// Its SI exponents; absent means none are known.
     #[serde(rename = "BaseUnit", default, skip_serializing_if = "Option::is_none")]
     pub base_unit: Option<BaseUnit>,
+    /// The units it may be shown in.
+    #[serde(rename = "DisplayUnit", default, skip_serializing_if = "Vec::is_empty")]
+    pub display_units: Vec<DisplayUnitXml>,
+}
+
+/// `<DisplayUnit name=.. factor=..>`: shown = factor × value + offset.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[allow(missing_docs)] // each field is the attribute of the same name
+pub struct DisplayUnitXml {
+    #[serde(rename = "@name")]
+    pub name: String,
+    #[serde(rename = "@factor", default, skip_serializing_if = "Option::is_none", serialize_with = "real")]
+    pub factor: Option<f64>,
+    #[serde(rename = "@offset", default, skip_serializing_if = "Option::is_none", serialize_with = "real")]
+    pub offset: Option<f64>,
 }
 
 /// `<BaseUnit>`: exponents (absent = 0), factor (absent = 1) and offset (absent = 0).
@@ -256,6 +271,8 @@ pub struct RealXml {
     pub declared_type: Option<String>,
     #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
     pub unit: Option<String>,
+    #[serde(rename = "@displayUnit", default, skip_serializing_if = "Option::is_none")]
+    pub display_unit: Option<String>,
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none", serialize_with = "real")]
     pub start: Option<f64>,
     #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none", serialize_with = "real")]

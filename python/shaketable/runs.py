@@ -21,7 +21,7 @@ from typing import Optional
 
 import numpy as np
 
-from . import cosim, spectra
+from . import cosim, native, spectra
 from .fmus import local_path
 from .presets import M_T, PRESETS, specimen_parameters
 
@@ -163,11 +163,27 @@ def _nan_metrics():
     return {c: float("nan") for c in METRIC_COLUMNS if c.startswith(("vs_", "nrmse"))}
 
 
-def _simulate(plant, ctrl, run, m_t):
+def which_master(run, master=None):
+    """The master that steps `run`: `master` ("native", "python"; None: native
+    where the extension imports). A Python specimen is stepped from Python, so
+    those runs take the Python loop (and refuse master "native")."""
+    if run.specimen_factory:
+        if master == "native":
+            raise ValueError(f"master 'native' cannot step the Python specimen {run.specimen_factory!r}; "
+                             f"use master 'python' (or leave it unset)")
+        return native.choose("python" if master is None else master)
+    return native.choose(master)
+
+
+def _simulate(plant, ctrl, run, m_t, master=None):
     """Run the closed loop (Gauss-Seidel, h = Ts) for the record of the signal."""
     n = int(round(run.duration_s / cosim.H))
-    out = cosim.run_closed_loop(local_path(plant), local_path(ctrl), run.plant_start(m_t), run.ctrl_start(), n,
-                                specimen=run.python_specimen(m_t))
+    used = which_master(run, master)
+    if used == "native":
+        out = native.run_closed_loop(local_path(plant), local_path(ctrl), run.plant_start(m_t), run.ctrl_start(), n)
+    else:
+        out = cosim.run_closed_loop(local_path(plant), local_path(ctrl), run.plant_start(m_t), run.ctrl_start(), n,
+                                    specimen=run.python_specimen(m_t))
     a = out["table_acceleration"]
     r = out["acceleration_reference_used"]
     finite = bool(np.all(np.isfinite(a)) and np.all(np.isfinite(out["valve_command"])))
@@ -191,6 +207,7 @@ def _simulate(plant, ctrl, run, m_t):
         "n_steps": n,
         "loop_s": out["wall_s"],
         "us_per_step": 1e6 * out["wall_s"] / n,
+        "master": used,
         "plant_sha256": plant.sha256,
         "controller_sha256": ctrl.sha256,
         "host": socket.gethostname(),
@@ -216,12 +233,12 @@ def _error_row(run, plant, ctrl, m_t, exc, t0, c0):
     return row
 
 
-def run_bare(plant, ctrl, run, m_t=M_T):
+def run_bare(plant, ctrl, run, m_t=M_T, master=None):
     """The bare table: its row, and its acceleration and PSD for the runs that
-    use it as their "vs bare" reference."""
+    use it as their "vs bare" reference. `master`: as for `which_master`."""
     t0, c0 = time.perf_counter(), time.thread_time()
     try:
-        a, r, row = _simulate(plant, ctrl, run, m_t)
+        a, r, row = _simulate(plant, ctrl, run, m_t, master)
         if not row["finite"]:
             raise FloatingPointError("the bare table's response is not finite")
         f, p = spectra.psd(a)
@@ -238,13 +255,13 @@ def run_bare(plant, ctrl, run, m_t=M_T):
         return {"row": _error_row(run, plant, ctrl, m_t, exc, t0, c0), "a": None, "f": None, "psd": None}
 
 
-def run_specimen(plant, ctrl, run, bare, m_t=M_T):
+def run_specimen(plant, ctrl, run, bare, m_t=M_T, master=None):
     """One specimen run against its bare reference (the result of run_bare)."""
     t0, c0 = time.perf_counter(), time.thread_time()
     try:
         if bare is None or bare.get("a") is None:
             raise RuntimeError(f"the bare reference {run.bare_run().key} failed")
-        a, r, row = _simulate(plant, ctrl, run, m_t)
+        a, r, row = _simulate(plant, ctrl, run, m_t, master)
         if row["finite"]:
             f, p = spectra.psd(a)
             _, p_ref = spectra.psd(r)

@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from . import native
 from .fmus import as_blob
 from .presets import PRESETS, ZETA_PAPER
 from .runs import COMPENSATORS, METRIC_COLUMNS, SCHEMA, Run, plant_m_t, run_bare, run_specimen
@@ -234,7 +235,7 @@ def local_cluster(n_workers=2, threads_per_worker=1, **kw):
 
 
 def run_sweep(runs, out, plant=None, controller=None, client=None, scheduler=None, n_workers=2,
-              threads_per_worker=1, serial=False, progress=True, plots=True, log=None):
+              threads_per_worker=1, serial=False, progress=True, plots=True, log=None, master=None):
     """Run the sweep `runs` (a list of Run) into the directory `out`.
 
     Where: `serial=True` in this process; else on `client` (a distributed.Client),
@@ -242,8 +243,13 @@ def run_sweep(runs, out, plant=None, controller=None, client=None, scheduler=Non
     LocalCluster(n_workers, threads_per_worker) closed at the end.
     `plant`, `controller`: paths or FmuBlobs (default target/fmu/*.fmu).
     Runs already in <out>/results.jsonl with the same FMUs are skipped.
+    `master`: "native" (the Rust master, shaketable.native), "python" (the
+    ctypes loop, shaketable.cosim) or None: native wherever the extension
+    imports, run by run (each row's `master` says which one ran).
     """
     log = log or (lambda msg: print(msg, file=sys.stderr))
+    if master is not None and master not in native.MASTERS:
+        raise ValueError(f"run_sweep: master = {master!r}; expected one of {', '.join(native.MASTERS)} or None")
     out = pathlib.Path(out)
     out.mkdir(parents=True, exist_ok=True)
     plant = as_blob(plant if plant is not None else default_fmu("ShakingTable"))
@@ -294,11 +300,16 @@ def run_sweep(runs, out, plant=None, controller=None, client=None, scheduler=Non
     n_total = len(bare_todo) + len(todo)
     log(f"sweep: {len(specimen_runs)} runs + {len(bares)} bare; to run now: {len(todo)} + {len(bare_todo)} bare"
         f" ({len(skipped)} already in {results.path})")
+    if master is None:
+        here = "native" if native.available() else f"python ({native.UNAVAILABLE})"
+        log(f"master: native wherever shaketable_native imports, else python (in this process: {here})")
+    else:
+        log(f"master: {master} (asked)")
     t0 = time.perf_counter()
     run_s = 0.0
     if n_total:
         if serial:
-            run_s = _run_serial(plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, on_row, progress)
+            run_s = _run_serial(plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, on_row, progress, master)
         else:
             own_cluster = None
             own_client = None
@@ -312,7 +323,8 @@ def run_sweep(runs, out, plant=None, controller=None, client=None, scheduler=Non
                     own_client = Client(own_cluster)
                 client = own_client
             try:
-                run_s = _run_dask(client, plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, on_row, progress)
+                run_s = _run_dask(client, plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, on_row, progress,
+                                  master)
             finally:
                 if own_client is not None:
                     own_client.close()
@@ -335,23 +347,23 @@ def _progress(total, enabled):
     return tqdm(total=total, unit="run", desc="sweep", disable=not enabled, file=sys.stderr, smoothing=0.1)
 
 
-def _run_serial(plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, on_row, progress):
+def _run_serial(plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, on_row, progress, master):
     t0 = time.perf_counter()
     bare_res = dict(bare_cached)
     with _progress(len(bare_todo) + len(todo), progress) as bar:
         for b in bare_todo:
-            res = run_bare(plant, ctrl, b, m_t)
+            res = run_bare(plant, ctrl, b, m_t, master)
             on_bare(b, res)
             bare_res[b] = res
             bar.update()
         for r in todo:
-            on_row(run_specimen(plant, ctrl, r, bare_res.get(r.bare_run()), m_t))
+            on_row(run_specimen(plant, ctrl, r, bare_res.get(r.bare_run()), m_t, master))
             bar.set_postfix_str(r.key, refresh=False)
             bar.update()
     return time.perf_counter() - t0
 
 
-def _run_dask(client, plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, on_row, progress):
+def _run_dask(client, plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, on_row, progress, master):
     from distributed import as_completed
 
     t0 = time.perf_counter()
@@ -360,14 +372,14 @@ def _run_dask(client, plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, o
     cf = client.scatter(ctrl, broadcast=True, hash=True)
     bare_fut, which = {}, {}
     for b in bare_todo:
-        fut = client.submit(run_bare, pf, cf, b, m_t, pure=False, priority=10)
+        fut = client.submit(run_bare, pf, cf, b, m_t, master, pure=False, priority=10)
         bare_fut[b] = fut
         which[fut.key] = ("bare", b)
     for b, res in bare_cached.items():
         bare_fut[b] = client.scatter([res])[0]  # a list: scatter would take a dict for a mapping
     futures = list(bare_fut[b] for b in bare_todo)
     for r in todo:
-        fut = client.submit(run_specimen, pf, cf, r, bare_fut[r.bare_run()], m_t, pure=False)
+        fut = client.submit(run_specimen, pf, cf, r, bare_fut[r.bare_run()], m_t, master, pure=False)
         which[fut.key] = ("run", r)
         futures.append(fut)
     remaining = set(futures)
@@ -396,7 +408,7 @@ COLUMNS = [
     "key", "kind", "preset", "f_hz", "mass_ratio", "zeta", "compensator", "dob", "duration_s", "seed",
     "M_t", "M_b", "K_b", "C_b",
 ] + METRIC_COLUMNS + [
-    "error", "warnings", "n_steps", "loop_s", "task_s", "cpu_s", "us_per_step", "host", "pid", "bare_key",
+    "error", "warnings", "n_steps", "loop_s", "task_s", "cpu_s", "us_per_step", "master", "host", "pid", "bare_key",
     "plant_sha256", "controller_sha256", "finished_at", "schema",
 ]
 
@@ -511,6 +523,9 @@ def build_parser():
     where.add_argument("--serial", action="store_true", help="run in this process, no Dask")
     p.add_argument("--workers", type=int, default=2, help="worker processes of the local cluster")
     p.add_argument("--threads-per-worker", type=int, default=1, help="threads per worker of the local cluster")
+    p.add_argument("--master", choices=native.MASTERS, default=None,
+                   help="who steps the FMUs: native (the Rust master, the shaketable_native extension) or python "
+                        "(the ctypes loop); default: native wherever the extension imports, else python")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--no-plots", action="store_true", help="no heat maps")
     p.add_argument("--dry-run", action="store_true", help="list the runs and stop")
@@ -533,6 +548,9 @@ def main(argv=None):
         runs = runs_from_args(a)
     except ValueError as e:  # a bad axis, preset or duration: one line, as for argparse's own errors
         parser.error(str(e))
+    if a.master == "native" and a.specimen_factory:
+        parser.error(f"--master native: the native master cannot step the Python specimen --specimen-factory "
+                     f"{a.specimen_factory} (use --master python, or leave --master out)")
     if a.dry_run:
         for r in runs:
             print(r.key)
@@ -541,7 +559,7 @@ def main(argv=None):
     try:
         res = run_sweep(runs, a.out, plant=a.plant, controller=a.controller, scheduler=a.scheduler,
                         n_workers=a.workers, threads_per_worker=a.threads_per_worker, serial=a.serial,
-                        progress=not a.no_progress, plots=not a.no_plots)
+                        progress=not a.no_progress, plots=not a.no_plots, master=a.master)
     except KeyboardInterrupt:
         done = len(ResultsFile(a.out / RESULTS).load())
         print(f"\ninterrupted: {done} rows are in {a.out / RESULTS}; the same command resumes", file=sys.stderr)
@@ -553,6 +571,8 @@ def main(argv=None):
         "where": "serial" if a.serial else (a.scheduler or f"LocalCluster(n_workers={a.workers}, "
                                                               f"threads_per_worker={a.threads_per_worker})"),
         "duration_s": a.duration,
+        # Which master stepped the runs that ran now (runs: count), e.g. {"native": 193}.
+        "master": ran["master"].fillna("none (failed)").value_counts().to_dict() if len(ran) else {},
         "mean_task_s": float(ran["task_s"].mean()) if len(ran) else None,
         "mean_loop_s": float(ran["loop_s"].mean()) if len(ran) else None,
         "mean_cpu_s": float(ran["cpu_s"].mean()) if len(ran) else None,
@@ -566,6 +586,7 @@ def main(argv=None):
         summary["task_s_per_40s_simulated"] = (summary["mean_task_s"] or math.nan) * 40.0 / a.duration
     (a.out / "summary.json").write_text(json.dumps(summary, indent=2))
     print(summarize(t))
+    print("master: " + (", ".join(f"{k} ({v} runs)" for k, v in summary["master"].items()) or "no run ran"))
     print(json.dumps(summary, indent=2))
     for f in res.files:
         print(f)

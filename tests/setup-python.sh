@@ -28,4 +28,18 @@ if ! "$venv/bin/python" -m pip install --quiet --disable-pip-version-check -r "$
             || echo "warning: could not install $req; the tests that need it will skip" >&2
     done
 fi
+# The native master (python-native/: the runner's master as the extension
+# module shaketable_native), built with maturin into target/wheels/ and
+# installed; the same wheel file installs on a Dask worker (python/README.md).
+# Where it cannot be built, the sweeps fall back to the Python loop.
+if "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "maturin>=1.9,<2" \
+    && "$venv/bin/maturin" build --release --quiet -m "$root/python-native/Cargo.toml" \
+        -i "$venv/bin/python" --out "$root/target/wheels"; then
+    wheel=$(ls -t "$root"/target/wheels/shaketable_native-*.whl | head -n 1)
+    "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps "$wheel"
+    echo "native master installed: $wheel"
+else
+    echo "warning: could not build the shaketable_native wheel (python-native/); sweeps use the Python loop" \
+        "and tests/python/test_native.py skips its comparisons" >&2
+fi
 echo "Python environment ready: $venv"

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Every benchmark in one command (bench/README.md): packages the FMUs, runs
-# criterion (cargo bench -p bench), the fmpy overhead measurement, the OpenSees
+# criterion (cargo bench -p bench), the fmpy overhead measurement, the native
+# master's sweeps (bench/native_sweep.py), the OpenSees
 # specimens' cost per step (bench/opensees_cost.py), the
 # callgrind instruction counts and the runner's `paper` command, then writes
 # the table to target/bench/summary.md.
@@ -27,6 +28,13 @@ if [ $# -eq 0 ]; then
 
     echo "== A C master: our pair against trivial C FMUs (bench/c_master.py)"
     .venv/bin/python bench/c_master.py
+
+    echo "== Sweeps: the native master against the Python loop (bench/native_sweep.py)"
+    if .venv/bin/python -c "import shaketable_native" 2>/dev/null; then
+        .venv/bin/python bench/native_sweep.py
+    else
+        echo "shaketable_native cannot be imported here (see tests/setup-python.sh's warning): no native figures"
+    fi
 
     echo "== OpenSees specimens against Specimen.fmu (bench/opensees_cost.py)"
     if .venv/bin/python -c "from shaketable.specimens import import_opensees; import_opensees()" 2>/dev/null; then

@@ -3,7 +3,8 @@
 
 Reads criterion's estimates (target/criterion/**/new/estimates.json: the median
 of the per-sample means, in ns per call or per step), the fmpy overhead
-(target/bench/fmpy_overhead.json), the C master's ratios (target/bench/c_master.json), the OpenSees specimens' cost
+(target/bench/fmpy_overhead.json), the C master's ratios (target/bench/c_master.json), the native
+master's sweep figures (target/bench/native_sweep.json), the OpenSees specimens' cost
 (target/bench/opensees_cost.json), the runner's `paper` timing
 (target/bench/paper_seconds.txt) and the callgrind instruction counts
 (target/bench/instructions.json, from bench/instructions.sh; with
@@ -195,6 +196,26 @@ def c_master_rows(path, before):
     return lines
 
 
+def native_sweep_rows(path, before):
+    """The sweep's native master against its Python loop (bench/native_sweep.py)."""
+    if not path.exists():
+        return []
+    r = json.loads(path.read_text())
+    pad = " |" if before else ""
+    nat, py = r["per_run"]["native"], r["per_run"]["python"]
+    ok = " ✓" if nat["loop_cpu_s"] <= 0.1 else " ✗"
+    lines = [f"| **Sweeps: one 40 s run in a Dask worker (bench/native_sweep.py)** | | |{pad}",
+             f"| native master (shaketable_native), CPU of the run; Python loop {py['loop_cpu_s']:.2f} s "
+             f"({r['per_run']['loop_cpu_ratio']:.1f}× the native); whole task {nat['task_cpu_s']:.2f} s "
+             f"| {nat['loop_cpu_s']:.3f} s{ok} | ≤ 0.1 s |{pad}"]
+    if "sweep" in r:
+        s = r["sweep"]
+        ok = " ✓" if s["wall_s"] <= 30 and not s["errors"] else " ✗"
+        lines.append(f"| python/README.md sweep ({s['runs']} runs, 2 local workers, cluster start included; "
+                     f"load average {s['load_average'][0]:.1f}), wall time | {s['wall_s']:.1f} s{ok} | ≤ 30 s |{pad}")
+    return lines
+
+
 def main():
     target = target_dir()
     est = estimates(target / "criterion")
@@ -238,6 +259,7 @@ def main():
                     f"{q[0]:.0f}–{q[1]:.0f}) | {share:.1f} %{ok} | ≤ 5 % |" + (" |" if before else "")
                 )
     lines += c_master_rows(target / "bench" / "c_master.json", before)
+    lines += native_sweep_rows(target / "bench" / "native_sweep.json", before)
     sizes = target / "bench" / "state_sizes.json"
     if sizes.exists():
         pad = " |" if before else ""

@@ -15,7 +15,8 @@ use pyo3::types::{PyBool, PyByteArray, PyDict, PyString};
 use shaketable::fmu::{Fmu, Value};
 use shaketable::master::{MasterKind, Setup, Stepper};
 use std::path::{Path, PathBuf};
-use std::time::Instant;
+use std::sync::{Arc, Mutex};
+use std::time::{Instant, SystemTime};
 
 /// What one run records: the names, every column's values one after the
 /// other (column-major, native-endian f64), the stepping loop's wall time and
@@ -70,11 +71,42 @@ fn typed(fmu: &Fmu, params: &[(String, String)]) -> Result<Vec<(u32, Value)>> {
     params.iter().map(|(name, text)| fmu.parse_value(name, text)).collect()
 }
 
-fn load(what: &str, path: &Path) -> Result<Fmu> {
-    if !path.is_file() {
-        bail!("{what} = {:?} is not a file", path.display().to_string());
+/// An FMU unpacked by this process, known by its file's path, length and
+/// modification time (a rebuilt file is unpacked again).
+struct Loaded {
+    path: PathBuf,
+    len: u64,
+    modified: SystemTime,
+    fmu: Arc<Fmu>,
+}
+
+/// Unpacking costs ~6 ms per FMU, a tenth of a 40 s run's CPU: a sweep's
+/// worker unpacks each FMU once. `clear_cache` removes the directories.
+static LOADED: Mutex<Vec<Loaded>> = Mutex::new(Vec::new());
+
+fn load(what: &str, path: &Path) -> Result<Arc<Fmu>> {
+    let meta = std::fs::metadata(path).ok().filter(|m| m.is_file());
+    let Some(meta) = meta else { bail!("{what} = {:?} is not a file", path.display().to_string()) };
+    let path = path.canonicalize().with_context(|| format!("{what} = {}", path.display()))?;
+    let (len, modified) = (meta.len(), meta.modified().with_context(|| format!("{what} = {}", path.display()))?);
+    // A panic elsewhere cannot leave the list half-written: it is only pushed to and retained.
+    let mut loaded = LOADED.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(l) = loaded.iter().find(|l| l.path == path && l.len == len && l.modified == modified) {
+        return Ok(l.fmu.clone());
     }
-    Fmu::load(path).with_context(|| format!("loading {what} {}", path.display()))
+    let fmu = Arc::new(Fmu::load(&path).with_context(|| format!("loading {what} {}", path.display()))?);
+    loaded.retain(|l| l.path != path);
+    loaded.push(Loaded { path, len, modified, fmu: fmu.clone() });
+    Ok(fmu)
+}
+
+/// clear_cache()
+///
+/// Forgets the FMUs unpacked so far and removes their directories (the
+/// Python wrapper calls it when the process exits).
+#[pyfunction]
+fn clear_cache() {
+    LOADED.lock().unwrap_or_else(|e| e.into_inner()).clear();
 }
 
 fn run(
@@ -173,6 +205,7 @@ fn run_closed_loop<'py>(
 #[pymodule]
 fn shaketable_native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_closed_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(clear_cache, m)?)?;
     m.add("__doc__", "The shaking-table runner's co-simulation master, for Python sweeps.")?;
     Ok(())
 }

@@ -9,6 +9,9 @@ the Python loop's: the same FMI calls in the same order), 't', 'wall_s' and
 the fallback where the extension is not installed.
 """
 
+import atexit
+import multiprocessing.util
+
 import numpy as np
 
 from . import cosim
@@ -19,6 +22,13 @@ try:
 except ImportError as exc:  # not built or not installed here: the Python loop runs instead
     _ext = None
     UNAVAILABLE = f"shaketable_native is not importable ({exc})"
+
+if _ext is not None:
+    # The extension unpacks each FMU once per process; its directories go when
+    # the process does (atexit, and multiprocessing's finalizers for Dask's
+    # worker processes, which leave through os._exit: see shaketable.fmus).
+    atexit.register(_ext.clear_cache)
+    multiprocessing.util.Finalize(None, _ext.clear_cache, exitpriority=10)
 
 MASTERS = ("native", "python")
 

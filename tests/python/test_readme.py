@@ -109,6 +109,15 @@ RULES = [
     (r"\.venv/bin/python -m shaketable\.specimens\.examples (\S+)", lambda m, t: opensees_example(m[1])),
     (r"\.venv/bin/python bench/opensees_cost\.py", lambda m, t: not_run("minutes", "bench/opensees_cost.py")),
     (r"\.venv/bin/python bench/c_master\.py", lambda m, t: c_master(t)),
+    (r"\.venv/bin/python bench/native_sweep\.py", lambda m, t: not_run("minutes", "bench/native_sweep.py")),
+    (r'python -m pip install "maturin>=1\.9,<2"', lambda m, t: not_run("it changes the environment; "
+                                                                       "tests/setup-python.sh does it",
+                                                                       "tests/setup-python.sh")),
+    (r"maturin build --release -m python-native/Cargo\.toml -i \.venv/bin/python --out target/wheels",
+     lambda m, t: not_run("it compiles the extension, minutes; tests/setup-python.sh does it",
+                          "python-native/Cargo.toml", "python-native/pyproject.toml")),
+    (r"python -m pip install target/wheels/shaketable_native-\*\.whl",
+     lambda m, t: not_run("it changes the environment; tests/setup-python.sh does it", "tests/setup-python.sh")),
 ]
 
 
@@ -139,7 +148,7 @@ def test_shell_commands_run(readme, index, command, tmp_path, plant_fmu):
 
 
 def test_every_python_block_is_run_somewhere():
-    known = {("README.md", 0), ("README.md", 1), ("python/README.md", 0),  # here
+    known = {("README.md", 0), ("README.md", 1), ("python/README.md", 0), ("python/README.md", 1),  # here
              ("ssp/README.md", 0), ("ssp/README.md", 1), ("ssp/README.md", 2),  # tests/python/test_ssp.py
              ("docs/opensees.md", 0)}  # tests/python/test_opensees.py
     assert {(f, i) for f, i, _ in blocks("python")} == known
@@ -175,7 +184,7 @@ def test_closed_loop_example_runs_with_any_start_value_type(monkeypatch, plant_f
 
 
 def test_python_package_sweep_example_runs(monkeypatch, tmp_path, plant_fmu, controller_fmu):
-    code = _python("python/README.md", 0)
+    code = _python("python/README.md", 1)
     small = (code.replace('"1:20:12:log"', '"4:8:2"').replace("[0.1, 0.2, 0.4]", "[0.2]")
              .replace('"out/sweep"', repr(str(tmp_path / "sweep"))))
     assert small != code
@@ -185,3 +194,19 @@ def test_python_package_sweep_example_runs(monkeypatch, tmp_path, plant_fmu, con
     t = env["res"].table
     # 2 frequencies x 1 mass ratio x DOB off/on, plus the bare table without and with the DOB.
     assert len(t) == 6 and (t["error"].fillna("") == "").all()
+
+
+def test_native_master_example_runs(monkeypatch, plant_fmu, controller_fmu):
+    from shaketable import native
+
+    if not native.available():
+        pytest.skip(native.UNAVAILABLE)
+    code = _python("python/README.md", 0)
+    small = code.replace("n_steps=200_000", "n_steps=2_000")
+    assert small != code
+    monkeypatch.chdir(ROOT)
+    env = {}
+    exec(small, env)
+    # 2000 steps of 0.2 ms: 0.4 s into the built-in signal's ramp, the table moves a little.
+    a = env["out"]["table_acceleration"]
+    assert a.shape == (2000,) and 0 < abs(a).max() < 1.0

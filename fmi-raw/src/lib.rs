@@ -6,6 +6,8 @@
 //!   ([`fmi2::Functions`]), and [`fmi2::Library`], which loads a shared library
 //!   and resolves every function into that table.
 //!
-//! An FMI 3.0 module would sit beside `fmi2` with its own types and table.
+//! - [`fmi3`]: FMI 3.0 — the C types of `fmi3PlatformTypes.h` and the function
+//!   types of the co-simulation calls the FMI 3.0 shell exports.
 
 pub mod fmi2;
+pub mod fmi3;

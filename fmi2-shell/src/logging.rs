@@ -2,7 +2,7 @@
 
 use fmi_raw::fmi2::{fmi2CallbackFunctions, fmi2Status};
 use model_description::LOG_CATEGORIES;
-use std::ffi::CString;
+use std::ffi::{c_char, c_void, CString};
 
 /// One bit per entry of [`LOG_CATEGORIES`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -31,10 +31,22 @@ impl Categories {
 
 /// The master's callbacks and this instance's name and categories.
 pub struct Logger {
-    callbacks: fmi2CallbackFunctions,
+    sink: Sink,
     instance_name: CString,
     pub categories: Categories,
 }
+
+/// Where messages go: FMI 2.0's printf-like logger, or FMI 3.0's
+/// `fmi3LogMessageCallback`, whose messages are rewritten by `rename` so that
+/// the shell's function names are those of the standard the master called.
+#[derive(Clone, Copy)]
+enum Sink {
+    Fmi2(fmi2CallbackFunctions),
+    Fmi3 { env: *mut c_void, log: Fmi3Log, rename: fn(&str) -> String },
+}
+
+/// `fmi3LogMessageCallback`, spelled here so that this crate needs no FMI 3.0 types.
+pub type Fmi3Log = unsafe extern "C" fn(*mut c_void, fmi2Status, *const c_char, *const c_char);
 
 // SAFETY: the callbacks struct holds raw pointers owned by the master; the
 // standard lets the instance call them from whichever thread calls the instance.
@@ -43,7 +55,22 @@ unsafe impl Send for Logger {}
 impl Logger {
     /// `callbacks.logger` must be non-null; fmi2Instantiate checks it.
     pub fn new(callbacks: fmi2CallbackFunctions, instance_name: CString, on: bool) -> Self {
-        Logger { callbacks, instance_name, categories: if on { Categories::ALL } else { Categories::NONE } }
+        Logger {
+            sink: Sink::Fmi2(callbacks),
+            instance_name,
+            categories: if on { Categories::ALL } else { Categories::NONE },
+        }
+    }
+
+    /// A logger for an FMI 3.0 instance: `log` is the master's callback (with
+    /// FMI 3.0's status values, the same numbers as FMI 2.0's) and `rename`
+    /// turns the FMI 2.0 names in a message into FMI 3.0 ones.
+    pub fn new_fmi3(env: *mut c_void, log: Fmi3Log, rename: fn(&str) -> String, name: CString, on: bool) -> Self {
+        Logger {
+            sink: Sink::Fmi3 { env, log, rename },
+            instance_name: name,
+            categories: if on { Categories::ALL } else { Categories::NONE },
+        }
     }
 
     /// Errors and fatal errors are always reported, so that no misuse is silent.
@@ -58,7 +85,18 @@ impl Logger {
         if !self.enabled(status, category) {
             return;
         }
-        let Some(logger) = self.callbacks.logger else { return };
+        let callbacks = match self.sink {
+            Sink::Fmi2(c) => c,
+            Sink::Fmi3 { env, log, rename } => {
+                let msg = CString::new(rename(message).replace('\0', " ")).unwrap_or_default();
+                let cat = CString::new(category).unwrap_or_default();
+                // SAFETY: the master's fmi3LogMessageCallback, given at instantiation; both strings are
+                // NUL-terminated and live until the call returns.
+                unsafe { log(env, status, cat.as_ptr(), msg.as_ptr()) };
+                return;
+            }
+        };
+        let Some(logger) = callbacks.logger else { return };
         let msg = CString::new(message.replace('\0', " ")).unwrap_or_default();
         let cat = CString::new(category).unwrap_or_default();
         // SAFETY: the logger is the master's printf-like callback; the format "%s"
@@ -66,7 +104,7 @@ impl Logger {
         // pointer lives until the call returns.
         unsafe {
             logger(
-                self.callbacks.componentEnvironment,
+                callbacks.componentEnvironment,
                 self.instance_name.as_ptr(),
                 status,
                 cat.as_ptr(),

@@ -269,4 +269,7 @@ impl Model for DobController {
     }
 }
 
+#[cfg(not(feature = "fmi3"))]
 fmi2_shell::export_fmu!(DobController);
+#[cfg(feature = "fmi3")]
+fmi3_shell::export_fmu3!(DobController);

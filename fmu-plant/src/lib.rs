@@ -243,4 +243,7 @@ impl Model for ShakingTable {
     }
 }
 
+#[cfg(not(feature = "fmi3"))]
 fmi2_shell::export_fmu!(ShakingTable);
+#[cfg(feature = "fmi3")]
+fmi3_shell::export_fmu3!(ShakingTable);

@@ -114,4 +114,7 @@ impl Model for Specimen {
     }
 }
 
+#[cfg(not(feature = "fmi3"))]
 fmi2_shell::export_fmu!(Specimen);
+#[cfg(feature = "fmi3")]
+fmi3_shell::export_fmu3!(Specimen);

@@ -3,11 +3,13 @@
 //! - [`table`]: the types a variable table is written in.
 //! - [`units`]: the unit definitions (SI exponents) the tables may use.
 //! - [`xml`]: `modelDescription.xml` written from a table, and parsed back.
+//! - [`xml3`]: the FMI 3.0 `modelDescription.xml` from the same table.
 //! - [`guid`]: the GUID, a hash of the table.
 
 pub mod guid;
 pub mod table;
 pub mod units;
 pub mod xml;
+pub mod xml3;
 
 pub use table::*;

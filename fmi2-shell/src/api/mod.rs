@@ -33,13 +33,13 @@ use std::panic::{catch_unwind, AssertUnwindSafe};
 /// first, at the same offset for every FMU, so it can be read before the
 /// pointer is trusted to be a `Component<M>`.
 #[repr(C)]
-struct Component<M: Model> {
-    tag: usize,
-    inst: Instance<M>,
+pub struct Component<M: Model> {
+    pub tag: usize,
+    pub inst: Instance<M>,
 }
 
 /// Unique per FMU type in a process: the address of its static table.
-fn tag<M: Model>() -> usize {
+pub fn tag<M: Model>() -> usize {
     M::info() as *const _ as usize ^ 0x5348_4b54_4142_4c45
 }
 
@@ -93,7 +93,7 @@ pub fn model_description_xml<M: Exported>() -> &'static CStr {
 /// # Safety
 /// `c` is null or a pointer returned by [`instantiate`] (of any FMU of this
 /// shell) and not yet freed.
-unsafe fn component<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Component<M>> {
+pub unsafe fn component<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Component<M>> {
     if c.is_null() {
         return None;
     }
@@ -110,7 +110,7 @@ unsafe fn component<'a, M: Model>(c: fmi2Component) -> Option<&'a mut Component<
     Some(unsafe { &mut *(c as *mut Component<M>) })
 }
 
-fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
+pub fn panic_message(p: Box<dyn std::any::Any + Send>) -> String {
     p.downcast_ref::<&str>()
         .map(|s| s.to_string())
         .or_else(|| p.downcast_ref::<String>().cloned())

@@ -1,0 +1,6 @@
+//! FMI 3.0: the C types of `fmi3PlatformTypes.h` and `fmi3FunctionTypes.h`
+//! that the co-simulation shell exports.
+
+mod types;
+
+pub use types::*;

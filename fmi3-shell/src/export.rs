@@ -356,7 +356,7 @@ macro_rules! export_fmu3 {
                     _ei: *mut usize, _k: *mut fmi3DependencyKind, _n: usize),
             ]);
             $crate::export_unsupported3!(M, "this FMU provides no derivatives (providesDirectionalDerivatives, \
-        providesAdjointDerivatives and maxOutputDerivativeOrder are off)", [
+    providesAdjointDerivatives and maxOutputDerivativeOrder are off)", [
                 fmi3GetDirectionalDerivative(_u: *const fmi3ValueReference, _nu: usize,
                     _k: *const fmi3ValueReference, _nk: usize, _s: *const fmi3Float64, _ns: usize,
                     _o: *mut fmi3Float64, _no: usize),

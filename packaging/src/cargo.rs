@@ -79,6 +79,11 @@ pub fn find_zigbuild(ws: &Workspace) -> Result<PathBuf, String> {
 /// `cargo build --release -p <each FMU>` (or its zigbuild for
 /// [`Build::Portable`]), its output streamed to ours.
 pub fn build_release(ws: &Workspace, fmus: &[FmuCrate], build: &Build) -> Result<(), String> {
+    build_release_with(ws, fmus, build, &[])
+}
+
+/// As [`build_release`], with `extra` arguments for cargo (features, target directory).
+pub fn build_release_with(ws: &Workspace, fmus: &[FmuCrate], build: &Build, extra: &[String]) -> Result<(), String> {
     let mut cmd = match build {
         Build::Host => {
             let mut c = cargo();
@@ -104,6 +109,7 @@ pub fn build_release(ws: &Workspace, fmus: &[FmuCrate], build: &Build) -> Result
     for f in fmus {
         cmd.args(["-p", f.package]);
     }
+    cmd.args(extra);
     eprintln!("packaging: running {cmd:?}");
     let status = cmd.status().map_err(|e| format!("cannot run {:?}: {e}", cmd.get_program()))?;
     if status.success() {
@@ -115,9 +121,14 @@ pub fn build_release(ws: &Workspace, fmus: &[FmuCrate], build: &Build) -> Result
 
 /// The release build of `fmu`'s shared library.
 pub fn library_path(ws: &Workspace, fmu: &FmuCrate, build: &Build) -> PathBuf {
+    library_path_in(&ws.target_dir, fmu, build)
+}
+
+/// The release build of `fmu`'s shared library under the target directory `target`.
+pub fn library_path_in(target: &Path, fmu: &FmuCrate, build: &Build) -> PathBuf {
     let dir = match build {
-        Build::Host => ws.target_dir.join("release"),
-        Build::Portable { .. } => ws.target_dir.join(PORTABLE_TARGET).join("release"),
+        Build::Host => target.join("release"),
+        Build::Portable { .. } => target.join(PORTABLE_TARGET).join("release"),
     };
     dir.join(format!("lib{}.so", fmu.lib_name))
 }

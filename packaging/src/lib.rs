@@ -8,10 +8,12 @@
 //! [`package`] does this for one FMU. With `--portable` the libraries come
 //! from cargo-zigbuild for glibc 2.17 and [`symbols`] refuses any that needs
 //! more; `--add-binary` adds libraries built on other platforms
-//! ([`platforms`]).
+//! ([`platforms`]). [`fmi3`] builds and packages the FMI 3.0 variants into
+//! `target/fmu/fmi3/`.
 
 pub mod archive;
 pub mod cargo;
+pub mod fmi3;
 pub mod fmus;
 pub mod html;
 pub mod icon;

@@ -3,8 +3,9 @@
 //! problem, if any step fails for any FMU.
 
 use packaging::cargo::{self, Build};
+use packaging::fmus::{FmuCrate, FMUS};
 use packaging::platforms::AddedBinaries;
-use packaging::{fmus::FMUS, package, Options};
+use packaging::{fmi3, package, Options};
 use std::process::ExitCode;
 
 const USAGE: &str = "usage: cargo run --release -p packaging -- [--portable] [--add-binary PLATFORM=DIR]...
@@ -64,18 +65,22 @@ fn main() -> ExitCode {
         return ExitCode::FAILURE;
     }
     let mut failed = false;
+    let mut packaged2 = Vec::new();
     for fmu in FMUS {
         match package(&ws, fmu, &options) {
-            Ok(p) => println!(
-                "{}: {} ({} bytes), GUID {}, {} variables, {} values read back, {}",
-                fmu.model_identifier,
-                p.path.display(),
-                p.size,
-                p.guid,
-                p.variables,
-                p.values_read,
-                p.platforms.join("; ")
-            ),
+            Ok(p) => {
+                packaged2.push((fmu, p.path.clone()));
+                println!(
+                    "{}: {} ({} bytes), GUID {}, {} variables, {} values read back, {}",
+                    fmu.model_identifier,
+                    p.path.display(),
+                    p.size,
+                    p.guid,
+                    p.variables,
+                    p.values_read,
+                    p.platforms.join("; ")
+                )
+            }
             Err(problems) => {
                 failed = true;
                 eprintln!("packaging: {} ({}) is not packaged:", fmu.model_identifier, fmu.package);
@@ -85,9 +90,44 @@ fn main() -> ExitCode {
             }
         }
     }
+    failed |= !package_fmi3(&ws, &options, &packaged2);
     if failed {
         ExitCode::FAILURE
     } else {
         ExitCode::SUCCESS
     }
+}
+
+/// The FMI 3.0 variants of the FMUs packaged for FMI 2.0 (whose descriptions
+/// give their documentation pages). False if any step failed.
+fn package_fmi3(ws: &cargo::Workspace, options: &Options, packaged2: &[(&FmuCrate, std::path::PathBuf)]) -> bool {
+    let crates: Vec<FmuCrate> = packaged2.iter().map(|(f, _)| **f).collect();
+    if let Err(e) = fmi3::build_release(ws, &crates, &options.build) {
+        eprintln!("packaging: FMI 3.0: {e}");
+        return false;
+    }
+    let mut ok = true;
+    for (fmu, path2) in packaged2 {
+        let result =
+            fmi3::fmi2_description(path2).map_err(|e| vec![e]).and_then(|md2| fmi3::package(ws, fmu, options, &md2));
+        match result {
+            Ok(p) => println!(
+                "{} (FMI 3.0): {} ({} bytes), instantiationToken {}, {} variables, {}",
+                fmu.model_identifier,
+                p.path.display(),
+                p.size,
+                p.guid,
+                p.variables,
+                p.platforms.join("; ")
+            ),
+            Err(problems) => {
+                ok = false;
+                eprintln!("packaging: {} (FMI 3.0) is not packaged:", fmu.model_identifier);
+                for p in problems {
+                    eprintln!("  - {p}");
+                }
+            }
+        }
+    }
+    ok
 }

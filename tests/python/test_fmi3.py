@@ -249,3 +249,25 @@ def test_wrong_instantiation_token_is_refused():
     with pytest.raises(Exception, match="Failed to instantiate"):
         fmu.instantiate(logMessage=log.callback)
     assert "fmi3InstantiateCoSimulation: instantiationToken = {00000000" in log.errors()
+
+
+def test_the_docs_example_runs():
+    """docs/interface.md's FMI 3.0 block, as written (from the repository
+    root), then one step: the instance it leaves is in Step Mode."""
+    import os
+    import re
+
+    root = pathlib.Path(__file__).resolve().parents[2]
+    text = (root / "docs" / "interface.md").read_text()
+    code = re.search(r"## FMI 3.0 variants\n.*?```python\n(.*?)```", text, re.S).group(1)
+    env = {}
+    cwd = pathlib.Path.cwd()
+    try:
+        os.chdir(root)
+        exec(code, env)
+    finally:
+        os.chdir(cwd)
+    fmu = env["fmu"]
+    assert fmu.doStep(0.0, H) == (False, False, False, H)
+    fmu.terminate()
+    fmu.freeInstance()

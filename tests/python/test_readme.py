@@ -141,7 +141,8 @@ def test_shell_commands_run(readme, index, command, tmp_path, plant_fmu):
 def test_every_python_block_is_run_somewhere():
     known = {("README.md", 0), ("README.md", 1), ("python/README.md", 0),  # here
              ("ssp/README.md", 0), ("ssp/README.md", 1), ("ssp/README.md", 2),  # tests/python/test_ssp.py
-             ("docs/opensees.md", 0)}  # tests/python/test_opensees.py
+             ("docs/opensees.md", 0),  # tests/python/test_opensees.py
+             ("docs/interface.md", 0)}  # tests/python/test_fmi3.py
     assert {(f, i) for f, i, _ in blocks("python")} == known
 
 

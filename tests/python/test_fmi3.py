@@ -271,3 +271,26 @@ def test_the_docs_example_runs():
     assert fmu.doStep(0.0, H) == (False, False, False, H)
     fmu.terminate()
     fmu.freeInstance()
+
+
+def test_each_page_example_runs_through_fmi3(fmu3, tmp_path):
+    """documentation/index.html's fmpy example, rewritten for FMI 3.0 by the
+    packaging, runs as written next to a copy of the archive."""
+    import html
+    import os
+    import re
+    import shutil
+
+    with zipfile.ZipFile(fmu3) as z:
+        page = z.read("documentation/index.html").decode()
+    code = html.unescape(re.search(r"<pre[^>]*><code>(.*?FMU3Slave.*?)</code></pre>", page, re.S).group(1))
+    assert "FMU2Slave" not in code and "setupExperiment" not in code
+    shutil.copy(fmu3, tmp_path / fmu3.name)
+    cwd = os.getcwd()
+    env = {}
+    try:
+        os.chdir(tmp_path)
+        exec(code, env)
+    finally:
+        os.chdir(cwd)
+    assert env["result"]["time"][-1] > 0.0

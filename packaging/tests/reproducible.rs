@@ -32,8 +32,10 @@ fn generation_date_is_the_commits() {
     if std::env::var_os("SOURCE_DATE_EPOCH").is_none() {
         assert_eq!(model_description::xml::generation_date_and_time(), Some(date.as_str()));
     }
-    for fmu in FMUS {
-        let path = packaging::fmu_dir().join(format!("{}.fmu", fmu.model_identifier));
+    // The FMI 2.0 archives and their FMI 3.0 variants.
+    let dirs = [packaging::fmu_dir(), packaging::fmu_dir().join("fmi3")];
+    for (fmu, dir) in FMUS.iter().flat_map(|f| dirs.iter().map(move |d| (f, d))) {
+        let path = dir.join(format!("{}.fmu", fmu.model_identifier));
         let zip = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e} (package first)", path.display()));
         let xml = String::from_utf8(read(&zip, "modelDescription.xml").unwrap()).unwrap();
         let want = format!("generationDateAndTime=\"{}\"", model_description::xml::generation_date_and_time().unwrap());

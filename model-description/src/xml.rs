@@ -217,9 +217,8 @@ fn describe(info: &ModelInfo, guid: &str) -> ParsedDescription {
         variable_naming_convention: Some("flat".into()),
         number_of_event_indicators: Some(0),
         co_simulation: Some(co_simulation(info.model_identifier)),
-        unit_definitions: (!units.is_empty()).then(|| UnitDefinitions {
-            units: units.iter().map(|u| unit_xml(u)).collect(),
-        }),
+        unit_definitions: (!units.is_empty())
+            .then(|| UnitDefinitions { units: units.iter().map(|u| unit_xml(u)).collect() }),
         type_definitions: (!info.enumerations.is_empty()).then(|| TypeDefinitions {
             simple_types: info
                 .enumerations

@@ -30,8 +30,7 @@ pub fn check_matches(info: &ModelInfo, guid: &str, parsed: &ParsedDescription) -
         Some(cs) => d.eq("CoSimulation", cs, &co_simulation(info.model_identifier)),
     }
 
-    let units: Vec<UnitXml> =
-        used_units(info).iter().map(|u| unit_xml(u)).collect();
+    let units: Vec<UnitXml> = used_units(info).iter().map(|u| unit_xml(u)).collect();
     d.eq("UnitDefinitions", &p.unit_definitions.as_ref().map_or(&[][..], |u| &u.units[..]), &&units[..]);
 
     let types = p.type_definitions.as_ref().map_or(&[][..], |t| &t.simple_types[..]);

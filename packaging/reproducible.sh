@@ -1,15 +1,15 @@
 #!/usr/bin/env bash
-# Two builds of one commit give the same library, byte for byte: builds
-# DobController's library again in a fresh target directory and compares it
-# with target/release's (built by `cargo test --workspace --release` before).
+# Two builds of one commit give the same library, byte for byte: builds the
+# three host libraries into target/release (tests/python/test_portable.py
+# compares them with the portable ones), then DobController's again in a fresh
+# target directory, and compares the two.
 # Its XML's generationDateAndTime is the commit's date (model-description/build.rs),
 # so nothing in the binary depends on when or where it was built.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 built=target/release/libfmu_controller.so
-[ -f "$built" ] || { echo "packaging/reproducible.sh: $built is missing: cargo build --release -p fmu-controller" >&2; exit 1; }
-cargo build --release -p fmu-controller --quiet
+cargo build --release -p fmu-plant -p fmu-controller -p fmu-specimen --quiet
 again=$(mktemp -d)
 trap 'rm -rf "$again"' EXIT
 CARGO_TARGET_DIR="$again" cargo build --release -p fmu-controller --quiet

@@ -20,7 +20,7 @@ export SHAKETABLE_PORTABLE=1
 echo "== Rust tests"
 cargo test --workspace --release
 
-echo "== Reproducible build (DobController's library built twice)"
+echo "== Host libraries, and a reproducible build (DobController's library built twice)"
 packaging/reproducible.sh
 
 echo "== Valgrind memcheck (conformance misuse suite)"

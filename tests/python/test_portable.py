@@ -1,7 +1,7 @@
 """The portable binaries (glibc 2.17, cargo-zigbuild) compute what the host build computes, to the last bit.
 
-tests/run.sh packages with ``--portable`` (SHAKETABLE_PORTABLE=1) and has built the host libraries
-(target/release/libfmu_*.so) for the cargo tests. Each FMU's cross-check case (crosscheck/<id>/) is simulated
+tests/run.sh packages with ``--portable`` (SHAKETABLE_PORTABLE=1), and packaging/reproducible.sh has built the
+host libraries (target/release/libfmu_*.so). Each FMU's cross-check case (crosscheck/<id>/) is simulated
 by fmpy twice: from the archive as packaged, and from the same archive with the host library in its place.
 Both libraries come from the same Rust code and link the same glibc at run time, so every output must be equal
 bit for bit.

@@ -5,6 +5,7 @@ runner/tests/cli.rs), and packaging's wrong-GUID probe reports in one line that 
 the FMU's refusal, which reads as a failure.
 """
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -35,7 +36,9 @@ def test_packaging_reports_the_wrong_guid_probe_in_one_line(plant_fmu):
     exe = ROOT / "target" / "release" / "packaging"
     if not exe.is_file():
         pytest.fail(f"{exe} is missing: run `cargo run --release -p packaging` first", pytrace=False)
-    r = subprocess.run([str(exe)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    # Under tests/run.sh the archives the other tests load are the portable ones: keep them so.
+    portable = ["--portable"] if os.environ.get("SHAKETABLE_PORTABLE") == "1" else []
+    r = subprocess.run([str(exe), *portable], cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr[-3000:]
     passed = [l for l in r.stderr.splitlines() if "wrong-GUID probe passed" in l]
     assert len(passed) == 3, r.stderr  # one per FMU

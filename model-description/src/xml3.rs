@@ -15,6 +15,7 @@
 //!   written through fmi3GetInt64/fmi3SetInt64.
 
 use crate::table::{Causality, Kind, ModelInfo, Variable, LOG_CATEGORIES};
+use crate::units;
 use crate::xml::{
     base_unit, causality_name, effective_initial, format_real, generation_date_and_time, initial_name, used_units,
     validate, variability_name, GENERATION_TOOL,
@@ -105,9 +106,14 @@ pub fn to_xml3(info: &ModelInfo, token: &str) -> Result<String, String> {
                 ("rad", e(b.rad)),
                 ("factor", b.factor.map(format_real)),
             ]);
+            // FMI 3.0 §2.4.3: value shown = factor × value in the unit, as in FMI 2.0.
+            let display = units::display_unit(u.name).map_or(String::new(), |d| {
+                let a = attrs(&[("name", Some(d.name.into())), ("factor", Some(format_real(d.factor)))]);
+                format!("      <DisplayUnit{a}/>\n")
+            });
             let _ = writeln!(
                 x,
-                "    <Unit{}>\n      <BaseUnit{base}/>\n    </Unit>",
+                "    <Unit{}>\n      <BaseUnit{base}/>\n{display}    </Unit>",
                 attrs(&[("name", Some(u.name.into()))])
             );
         }
@@ -214,6 +220,7 @@ fn variable(x: &mut String, v: &Variable) {
     let (element, child) = match v.kind {
         Kind::Real { unit, start, min, max } => {
             a.push(("unit", unit.map(Into::into)));
+            a.push(("displayUnit", unit.and_then(units::display_unit).map(|d| d.name.into())));
             a.push(("min", min.map(format_real)));
             a.push(("max", max.map(format_real)));
             a.push(("start", start.map(format_real)));

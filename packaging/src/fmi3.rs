@@ -6,12 +6,13 @@
 //! What differs from the FMI 2.0 archive: the XML is the FMI 3.0 one the
 //! library exports; the binary goes under FMI 3.0's platform tuple
 //! `binaries/x86_64-linux/`; the documentation page's fmpy example uses
-//! fmpy's FMI 3.0 classes. Libraries of other platforms (`--add-binary`)
-//! go into the FMI 2.0 archives only.
+//! fmpy's FMI 3.0 classes. Libraries of other platforms go in by FMI 3.0's
+//! platform tuples (`--add-binary x86_64-windows=DIR`), FMI 2.0's names
+//! (`win64`) into the FMI 2.0 archives.
 
 use crate::cargo::{self, Build, Workspace};
 use crate::fmus::FmuCrate;
-use crate::{archive, html, icon, symbols, Options, Packaged};
+use crate::{archive, html, icon, platforms, symbols, Options, Packaged};
 use model_description::xml::ParsedDescription;
 use std::ffi::{c_char, CStr};
 use std::path::{Path, PathBuf};
@@ -85,14 +86,7 @@ pub fn check_xml(xml: &str, model_identifier: &str) -> Result<String, Vec<String
 
 /// Every function of the FMI 3.0 API is exported (whatever the FMU supports).
 pub fn check_exports(path: &Path, so: &[u8]) -> Result<(), String> {
-    let exported = symbols::exported_functions(so).map_err(|e| format!("{}: {e}", path.display()))?;
-    let missing: Vec<&str> =
-        fmi_raw::fmi3::FUNCTION_NAMES.iter().copied().filter(|f| !exported.iter().any(|e| e == f)).collect();
-    if missing.is_empty() {
-        Ok(())
-    } else {
-        Err(format!("{} does not export {}", path.display(), missing.join(", ")))
-    }
+    platforms::check_exports(path, so, fmi_raw::fmi3::FUNCTION_NAMES)
 }
 
 /// The FMI 2.0 page's fmpy example, rewritten for fmpy's FMI 3.0 classes
@@ -138,13 +132,17 @@ pub fn package(
     } else {
         symbols::glibc_needed(&so).map_err(|e| one(format!("{}: {e}", lib_path.display())))?
     };
-    let platform = match glibc {
+    let linux = match glibc {
         Some(v) => format!("{PLATFORM} (x86-64 Linux with glibc {v} or newer)"),
         None => format!("{PLATFORM} (x86-64 Linux)"),
     };
+    let added = platforms::added_binaries(fmu, &options.added, 3).map_err(one)?;
+    let platforms: Vec<String> = std::iter::once(linux).chain(added.iter().map(|b| b.description.clone())).collect();
     let fragment = std::fs::read_to_string(ws.root.join(fmu.doc_fragment())).ok();
-    let page = fmi3_page(&html::index_html(md2, fragment.as_deref(), std::slice::from_ref(&platform)));
-    let mut entries = archive::fmu_entries(fmu.model_identifier, &xml, &[(PLATFORM, "so", so)], &page);
+    let page = fmi3_page(&html::index_html(md2, fragment.as_deref(), &platforms));
+    let files: Vec<(&str, &str, Vec<u8>)> =
+        std::iter::once((PLATFORM, "so", so)).chain(added.into_iter().map(|b| (b.dir, b.extension, b.bytes))).collect();
+    let mut entries = archive::fmu_entries(fmu.model_identifier, &xml, &files, &page);
     if let Some(part) = icon::Part::of(fmu.model_identifier) {
         let data = icon::model_png(part).map_err(one)?;
         entries.insert(1, archive::Entry { name: "model.png".into(), data, executable: false });
@@ -160,7 +158,7 @@ pub fn package(
         guid: token,
         variables: md2.model_variables.variables.len() + 1,
         values_read: 0,
-        platforms: vec![platform],
+        platforms,
     })
 }
 

@@ -8,7 +8,7 @@
 //! [`package`] does this for one FMU. With `--portable` the libraries come
 //! from cargo-zigbuild for glibc 2.17 and [`symbols`] refuses any that needs
 //! more; `--add-binary` adds libraries built on other platforms
-//! ([`platforms`]). [`fmi3`] builds and packages the FMI 3.0 variants into
+//! ([`platforms`]), FMI 2.0 or 3.0 by the platform's name. [`fmi3`] builds and packages the FMI 3.0 variants into
 //! `target/fmu/fmi3/`.
 
 pub mod archive;
@@ -118,11 +118,7 @@ pub fn package(ws: &cargo::Workspace, fmu: &FmuCrate, options: &Options) -> Resu
             .map_err(|e| one(format!("{}: {e}", lib_path.display())))?;
     }
     let mut binaries = vec![platforms::linux_binary(so).map_err(|e| one(format!("{}: {e}", lib_path.display())))?];
-    let mut added = options.added.clone();
-    added.sort_by_key(|a| a.platform);
-    for a in &added {
-        binaries.push(platforms::added_binary(fmu, a).map_err(one)?);
-    }
+    binaries.extend(platforms::added_binaries(fmu, &options.added, 2).map_err(one)?);
     let lines: Vec<String> = binaries.iter().map(|b| b.description.clone()).collect();
     let html = html::index_html(&md, fragment.as_deref(), &lines);
     let platforms = lines;

@@ -13,9 +13,13 @@ const USAGE: &str = "usage: cargo run --release -p packaging -- [--portable] [--
   --portable                 build the Linux libraries with cargo-zigbuild for glibc 2.17, so they load on
                              any x86-64 Linux since 2014 (RHEL 7, Ubuntu 14.04); refuse any that needs more.
                              cargo-zigbuild is looked for on PATH, then in .venv/bin (tests/setup-python.sh)
-  --add-binary PLATFORM=DIR  add the libraries built on another platform (win64, win32, darwin64, linux32):
-                             DIR is that build's target/release, holding fmu_plant.dll, fmu_controller.dll and
-                             fmu_specimen.dll (libfmu_*.dylib on macOS). Each is checked for the FMI 2.0 exports";
+  --add-binary PLATFORM=DIR  add the libraries built on another platform. DIR is that build's target/release,
+                             holding fmu_plant.dll, fmu_controller.dll and fmu_specimen.dll (libfmu_*.dylib on
+                             macOS). FMI 2.0 names (win64, win32, darwin64, linux32) add to target/fmu/*.fmu and
+                             need the fmi2* exports of a plain build; FMI 3.0 tuples (x86_64-windows,
+                             x86-windows, x86_64-darwin, aarch64-darwin, aarch64-linux, x86-linux) add to
+                             target/fmu/fmi3/*.fmu and need the fmi3* exports of a build with the features
+                             fmu-plant/fmi3,fmu-controller/fmi3,fmu-specimen/fmi3";
 
 /// The options, or `None` for `--help`.
 fn options(args: &[String], ws: &cargo::Workspace) -> Result<Option<Options>, String> {

@@ -79,6 +79,13 @@ def test_archive_layout_and_the_same_table_as_fmi2(fmu3):
     v3 = {v.name: v.valueReference for v in md3.modelVariables}
     assert v3.pop("time") == max(v2.values()) + 1
     assert v3 == v2
+    # What tools show a user is the same: units with their display units, each variable's unit, displayUnit,
+    # min and max.
+    units = lambda md: {u.name: [(d.name, d.factor) for d in u.displayUnits] for u in md.unitDefinitions}
+    assert units(md3) == units(md2) and any(units(md3).values())
+    shown = lambda md: {v.name: (v.unit, v.displayUnit, v.min, v.max) for v in md.modelVariables if v.name != "time"}
+    assert shown(md3) == shown(md2)
+    assert any(d for _, d, _, _ in shown(md3).values())
     lib = ctypes.CDLL(str(pathlib.Path(extract(str(fmu3))) / "binaries" / "x86_64-linux" / f"{name}.so"))
     assert hasattr(lib, "fmi3DoStep") and not hasattr(lib, "fmi2DoStep")
 

@@ -86,6 +86,10 @@ RULES = [
     (r"cargo run --release -p packaging -- .*--add-binary .*",
      lambda m, t: not_run("it needs libraries built on Windows or macOS; packaging/tests/platforms.rs packages "
                           "renamed copies of the Linux ones this way", "packaging/tests/platforms.rs")),
+    (r"cargo build --release -p fmu-plant -p fmu-controller -p fmu-specimen --features "
+     r"fmu-plant/fmi3,fmu-controller/fmi3,fmu-specimen/fmi3 --target-dir target/fmi3-build",
+     lambda m, t: not_run("it compiles the FMI 3.0 libraries, minutes; packaging runs this build (same "
+                          "packages, features and target directory) every time", "packaging/src/fmi3.rs")),
     (r"cargo build --release -p fmu-plant -p fmu-controller -p fmu-specimen", lambda m, t: run(m[0].split())),
     (r"tests/setup-python\.sh", lambda m, t: not_run("it made the environment these tests run in",
                                                       "tests/setup-python.sh")),

@@ -2,30 +2,26 @@
 //! `modelDescription.xml`, load the platform binary, and address variables by
 //! the names the description declares. Nothing here knows the models.
 //!
-//! The importer is `fmi-rs`; this module adds what a master needs on top of it:
-//! errors that name the call, the instance and the FMU's own log messages;
-//! values typed by the variable's declared type; and name look-up that suggests
-//! close matches.
+//! FMI 2.0 and FMI 3.0 archives are both loaded; the version is the one the
+//! description's `fmiVersion` states. The importer is `fmi-rs`; this module
+//! adds what a master needs on top of it: errors that name the call, the
+//! instance and the FMU's own log messages; values typed by the variable's
+//! declared type; and name look-up that suggests close matches.
 
+pub use crate::description::{Causality, Description, FmiVersion, Kind, Variable};
+pub use crate::instance::Instance;
 use anyhow::{anyhow, bail, Context, Result};
-use fmi_rs::fmi2::log::Logger;
-use fmi_rs::fmi2::types::{fmi2False, fmi2Status, fmi2True, fmi2ValueReference};
-use fmi_rs::fmi2::{CS, FMU2};
-use fmi_rs::model_description::fmi2::{Causality, ModelDescription, ScalarVariable, VariableType};
+use fmi_rs::fmi2::types::fmi2ValueReference;
 use std::fmt;
 use std::path::{Path, PathBuf};
-use std::sync::{Arc, Mutex};
 
 /// An unpacked FMU: its description and the directory its archive was extracted to.
 /// Instances are made from it on any thread; the directory lives as long as this.
 pub struct Fmu {
     /// The `.fmu` archive this was loaded from.
     pub path: PathBuf,
-    pub description: ModelDescription,
+    pub description: Description,
     pub model_identifier: String,
-    /// Every enumeration type's (name, value) items. Read from the XML here:
-    /// fmi-rs 0.3.4 keeps only the first SimpleType of TypeDefinitions.
-    enumerations: Vec<(String, Vec<(String, i32)>)>,
     /// None only for a description parsed on its own (tests).
     unpacked: Option<tempfile::TempDir>,
 }
@@ -36,7 +32,7 @@ pub enum Value {
     Real(f64),
     Integer(i32),
     Boolean(bool),
-    /// An enumeration's item value (set through fmi2SetInteger).
+    /// An enumeration's item value (set through fmi2SetInteger, or fmi3SetInt64).
     Enumeration(i32),
 }
 
@@ -50,30 +46,9 @@ impl fmt::Display for Value {
     }
 }
 
-/// An enumeration type's name and its items (name, value).
-type Enumeration = (String, Vec<(String, i32)>);
-
-/// The enumeration types of a modelDescription.xml with their items.
-fn enumerations(xml: &str) -> Result<Vec<Enumeration>> {
-    let doc = roxmltree::Document::parse(xml).context("parsing modelDescription.xml")?;
-    let mut out = Vec::new();
-    for t in doc.descendants().filter(|n| n.has_tag_name("SimpleType")) {
-        if !t.children().any(|c| c.has_tag_name("Enumeration")) {
-            continue;
-        }
-        let mut items = Vec::new();
-        for i in t.descendants().filter(|n| n.has_tag_name("Item")) {
-            let value = i.attribute("value").unwrap_or_default();
-            let value = value.parse().with_context(|| format!("Item value {value:?} is not an integer"))?;
-            items.push((i.attribute("name").unwrap_or_default().to_owned(), value));
-        }
-        out.push((t.attribute("name").unwrap_or_default().to_owned(), items));
-    }
-    Ok(out)
-}
-
 impl Fmu {
-    /// Extracts `path` into a temporary directory and parses its model description.
+    /// Extracts `path` into a temporary directory and parses its model description
+    /// (FMI 2.0 or 3.0, by its `fmiVersion`).
     pub fn load(path: &Path) -> Result<Fmu> {
         let unpacked = tempfile::Builder::new()
             .prefix("shaketable-fmu-")
@@ -83,38 +58,46 @@ impl Fmu {
             .map_err(|e| anyhow!("{e}"))
             .with_context(|| format!("unzipping {}", path.display()))?;
         let md_path = unpacked.path().join("modelDescription.xml");
-        let description = ModelDescription::from_path(&md_path)
-            .map_err(|e| anyhow!("{e}"))
+        let xml = std::fs::read_to_string(&md_path)
             .with_context(|| format!("reading modelDescription.xml of {}", path.display()))?;
+        let mut fmu = Fmu::from_xml(path, &xml)?;
+        fmu.unpacked = Some(unpacked);
+        Ok(fmu)
+    }
+
+    fn from_xml(path: &Path, xml: &str) -> Result<Fmu> {
+        let description =
+            Description::parse(xml).with_context(|| format!("reading modelDescription.xml of {}", path.display()))?;
         let model_identifier = description
-            .coSimulation
-            .as_ref()
-            .map(|cs| cs.modelIdentifier.clone())
+            .cs_model_identifier
+            .clone()
             .ok_or_else(|| anyhow!("{} does not support co-simulation", path.display()))?;
-        let xml = std::fs::read_to_string(&md_path).with_context(|| format!("reading {}", md_path.display()))?;
-        let enumerations = enumerations(&xml)?;
-        Ok(Fmu { path: path.to_owned(), description, model_identifier, enumerations, unpacked: Some(unpacked) })
+        Ok(Fmu { path: path.to_owned(), description, model_identifier, unpacked: None })
     }
 
     /// An FMU known only by its description: typing and look-up work, instantiation does not.
     #[cfg(test)]
     pub fn from_description_xml(xml: &str) -> Result<Fmu> {
-        let description = ModelDescription::from_string(xml).map_err(|e| anyhow!("{e}"))?;
-        let model_identifier = description.coSimulation.as_ref().map(|c| c.modelIdentifier.clone()).unwrap_or_default();
-        let enumerations = enumerations(xml)?;
-        Ok(Fmu { path: PathBuf::from("test.fmu"), description, model_identifier, enumerations, unpacked: None })
+        Fmu::from_xml(Path::new("test.fmu"), xml)
     }
 
+    /// The FMI version of the archive, as its modelDescription.xml declares it.
+    pub fn fmi_version(&self) -> FmiVersion {
+        self.description.fmi_version
+    }
+
+    /// FMI 2.0's guid or FMI 3.0's instantiationToken.
     pub fn guid(&self) -> &str {
         &self.description.guid
     }
 
     /// The variable called `name`, or an error listing the closest names.
-    pub fn variable(&self, name: &str) -> Result<&ScalarVariable> {
-        if let Some(v) = self.description.modelVariables.iter().find(|v| v.name == name) {
+    pub fn variable(&self, name: &str) -> Result<&Variable> {
+        let vars = &self.description.variables;
+        if let Some(v) = vars.iter().find(|v| v.name == name) {
             return Ok(v);
         }
-        let names: Vec<&str> = self.description.modelVariables.iter().map(|v| v.name.as_str()).collect();
+        let names: Vec<&str> = vars.iter().map(|v| v.name.as_str()).collect();
         let close = close_matches(name, &names);
         let hint = if close.is_empty() {
             format!("run `shaketable info` to list its {} variables", names.len())
@@ -124,9 +107,14 @@ impl Fmu {
         bail!("{} has no variable named {name:?}; {hint}", self.model_identifier)
     }
 
+    /// The name of the variable with value reference `vr`, if there is one.
+    pub fn name_of(&self, vr: fmi2ValueReference) -> Option<&str> {
+        self.description.variables.iter().find(|v| v.value_reference == vr).map(|v| v.name.as_str())
+    }
+
     /// The value reference of `name`.
     pub fn vr(&self, name: &str) -> Result<fmi2ValueReference> {
-        Ok(self.variable(name)?.valueReference)
+        Ok(self.variable(name)?.value_reference)
     }
 
     /// The value references of `names`, in order.
@@ -136,15 +124,10 @@ impl Fmu {
 
     /// Whether output `output` depends directly on input `input`, as the
     /// description's ModelStructure declares (no `dependencies` attribute
-    /// means: on every input, FMI 2.0 section 2.2.8).
+    /// means: on every input, FMI 2.0 section 2.2.8, FMI 3.0 section 2.4.8).
     pub fn depends_on(&self, output: &str, input: &str) -> Result<bool> {
-        let vars = &self.description.modelVariables;
-        let index = |name: &str| -> Result<u32> {
-            self.variable(name)?;
-            Ok(vars.iter().position(|v| v.name == name).map_or(0, |i| i as u32 + 1))
-        };
-        let (o, i) = (index(output)?, index(input)?);
-        let unknown = self.description.outputs.iter().find(|u| u.index == o).ok_or_else(|| {
+        let (o, i) = (self.vr(output)?, self.vr(input)?);
+        let unknown = self.description.outputs.iter().find(|u| u.value_reference == o).ok_or_else(|| {
             anyhow!("Fmu::depends_on: {output} is not among the outputs of {}'s ModelStructure", self.model_identifier)
         })?;
         Ok(unknown.dependencies.as_ref().is_none_or(|d| d.contains(&i)))
@@ -161,248 +144,65 @@ impl Fmu {
         }
         let text = text.trim();
         let what = || format!("{}.{name} = {text:?}", self.model_identifier);
-        let value = match &var.variableType {
-            VariableType::Real { .. } => Value::Real(
+        let value = match &var.kind {
+            Kind::Real => Value::Real(
                 text.parse::<f64>()
                     .ok()
                     .filter(|x| x.is_finite())
                     .ok_or_else(|| anyhow!("{}: not a finite real number", what()))?,
             ),
-            VariableType::Integer { .. } => {
-                Value::Integer(text.parse().map_err(|_| anyhow!("{}: not an integer", what()))?)
-            }
-            VariableType::Boolean { .. } => Value::Boolean(match text.to_ascii_lowercase().as_str() {
+            Kind::Integer => Value::Integer(text.parse().map_err(|_| anyhow!("{}: not an integer", what()))?),
+            Kind::Boolean => Value::Boolean(match text.to_ascii_lowercase().as_str() {
                 "true" | "1" | "on" | "yes" => true,
                 "false" | "0" | "off" | "no" => false,
                 _ => bail!("{}: not a boolean (true/false, 1/0, on/off)", what()),
             }),
-            VariableType::Enumeration { declaredType, .. } => {
-                let items = self.enum_items(declaredType);
+            Kind::Enumeration { declared_type } => {
+                let items = self.enum_items(declared_type);
                 let by_name = items.iter().find(|(n, _)| n == text).map(|&(_, v)| v);
                 let by_value = text.parse::<i32>().ok().filter(|v| items.iter().any(|(_, x)| x == v));
                 match by_name.or(by_value) {
                     Some(v) => Value::Enumeration(v),
                     None => {
                         let list: Vec<String> = items.iter().map(|(n, v)| format!("{n} ({v})")).collect();
-                        bail!("{}: not an item of {declaredType}; its items are {}", what(), list.join(", "))
+                        bail!("{}: not an item of {declared_type}; its items are {}", what(), list.join(", "))
                     }
                 }
             }
-            VariableType::String { .. } => bail!("{}: string variables are not supported", what()),
+            Kind::String | Kind::Other => bail!("{}: {} variables are not supported", what(), var.type_name),
         };
-        Ok((var.valueReference, value))
+        Ok((var.value_reference, value))
     }
 
     /// The (name, value) items of the enumeration type `type_name`.
     pub fn enum_items(&self, type_name: &str) -> Vec<(String, i32)> {
-        self.enumerations.iter().find(|(n, _)| n == type_name).map(|(_, items)| items.clone()).unwrap_or_default()
+        let e = &self.description.enumerations;
+        e.iter().find(|(n, _)| n == type_name).map(|(_, items)| items.clone()).unwrap_or_default()
     }
 
     /// The start value of `name` as declared, typed.
     pub fn start_value(&self, name: &str) -> Result<Value> {
         let var = self.variable(name)?;
-        let start = var
-            .variableType
-            .start()
-            .clone()
-            .ok_or_else(|| anyhow!("{}.{name} has no start value", self.model_identifier))?;
-        let value = match &var.variableType {
-            VariableType::Real { .. } => Value::Real(start.parse()?),
-            VariableType::Integer { .. } => Value::Integer(start.parse()?),
-            VariableType::Enumeration { .. } => Value::Enumeration(start.parse()?),
-            VariableType::Boolean { .. } => Value::Boolean(start == "true" || start == "1"),
-            VariableType::String { .. } => bail!("{}.{name} is a string", self.model_identifier),
+        let start =
+            var.start.as_deref().ok_or_else(|| anyhow!("{}.{name} has no start value", self.model_identifier))?;
+        let bad = || anyhow!("{}.{name}: start = {start:?} is not a {}", self.model_identifier, var.type_name);
+        let value = match &var.kind {
+            Kind::Real => Value::Real(start.parse().map_err(|_| bad())?),
+            Kind::Integer => Value::Integer(start.parse().map_err(|_| bad())?),
+            Kind::Enumeration { .. } => Value::Enumeration(start.parse().map_err(|_| bad())?),
+            Kind::Boolean => Value::Boolean(start == "true" || start == "1"),
+            Kind::String | Kind::Other => bail!("{}.{name} is a {}", self.model_identifier, var.type_name),
         };
         Ok(value)
     }
 
-    /// Loads the binary and instantiates it for co-simulation.
+    /// Loads the binary and instantiates it for co-simulation, through the
+    /// FMI version of the description.
     pub fn instantiate(&self, instance_name: &str, trace_calls: bool) -> Result<Instance> {
         let dir = self.unpacked.as_ref().ok_or_else(|| anyhow!("{} was not unpacked", self.path.display()))?;
-        let log = Arc::new(Collector::new(instance_name, trace_calls));
-        let fmu = FMU2::<CS>::new(
-            dir.path(),
-            &self.model_identifier,
-            instance_name,
-            &self.description.guid,
-            false,
-            true,
-            trace_calls,
-            log.clone(),
-            false,
-        )
-        .map_err(|e| anyhow!("{e}{}", log.tail()))
-        .with_context(|| format!("instantiating {} from {}", self.model_identifier, self.path.display()))?;
-        Ok(Instance { fmu, log, name: instance_name.to_owned() })
-    }
-}
-
-/// A co-simulation instance. Every call checks its status: anything worse than
-/// fmi2Warning is an error that names the call and carries the FMU's messages.
-pub struct Instance {
-    fmu: Arc<FMU2<CS>>,
-    log: Arc<Collector>,
-    pub name: String,
-}
-
-impl Instance {
-    fn check(&self, status: fmi2Status, call: impl FnOnce() -> String) -> Result<()> {
-        if status > fmi2Status::Warning {
-            bail!("{}: {} returned {status:?}{}", self.name, call(), self.log.tail());
-        }
-        Ok(())
-    }
-
-    pub fn setup_experiment(&self, start: f64, stop: f64) -> Result<()> {
-        let s = self.fmu.setupExperiment(None, start, Some(stop));
-        self.check(s, || format!("fmi2SetupExperiment(startTime={start}, stopTime={stop})"))
-    }
-
-    pub fn enter_initialization_mode(&self) -> Result<()> {
-        self.check(self.fmu.enterInitializationMode(), || "fmi2EnterInitializationMode".into())
-    }
-
-    pub fn exit_initialization_mode(&self) -> Result<()> {
-        self.check(self.fmu.exitInitializationMode(), || "fmi2ExitInitializationMode".into())
-    }
-
-    pub fn terminate(&self) -> Result<()> {
-        self.check(self.fmu.terminate(), || "fmi2Terminate".into())
-    }
-
-    /// Sets one typed value.
-    pub fn set(&self, vr: fmi2ValueReference, value: Value) -> Result<()> {
-        let status = match value {
-            Value::Real(x) => self.fmu.setReal(&[vr], &[x]),
-            Value::Integer(i) | Value::Enumeration(i) => self.fmu.setInteger(&[vr], &[i]),
-            Value::Boolean(b) => self.fmu.setBoolean(&[vr], &[if b { fmi2True } else { fmi2False }]),
-        };
-        self.check(status, || format!("setting value reference {vr} to {value}"))
-    }
-
-    /// Reads one value back, typed like `like` (the type the variable was set with).
-    pub fn get(&self, vr: fmi2ValueReference, like: Value) -> Result<Value> {
-        let call = || format!("reading value reference {vr} back");
-        Ok(match like {
-            Value::Real(_) => {
-                let mut x = [0.0];
-                self.check(self.fmu.getReal(&[vr], &mut x), call)?;
-                Value::Real(x[0])
-            }
-            Value::Integer(_) | Value::Enumeration(_) => {
-                let mut i = [0];
-                self.check(self.fmu.getInteger(&[vr], &mut i), call)?;
-                if matches!(like, Value::Integer(_)) {
-                    Value::Integer(i[0])
-                } else {
-                    Value::Enumeration(i[0])
-                }
-            }
-            Value::Boolean(_) => {
-                let mut b = [fmi2False];
-                self.check(self.fmu.getBoolean(&[vr], &mut b), call)?;
-                Value::Boolean(b[0] != fmi2False)
-            }
-        })
-    }
-
-    /// fmi2SetReal; `vrs` and `values` have the same length (the master's buffers).
-    #[inline]
-    pub fn set_real(&self, vrs: &[fmi2ValueReference], values: &[f64]) -> Result<()> {
-        let s = self.fmu.setReal(vrs, values);
-        self.check(s, || format!("fmi2SetReal(vr={vrs:?}, values={values:?})"))
-    }
-
-    /// fmi2GetReal into a preallocated buffer.
-    #[inline]
-    pub fn get_real(&self, vrs: &[fmi2ValueReference], values: &mut [f64]) -> Result<()> {
-        let s = self.fmu.getReal(vrs, values);
-        self.check(s, || format!("fmi2GetReal(vr={vrs:?})"))
-    }
-
-    #[inline]
-    pub fn do_step(&self, t: f64, h: f64) -> Result<()> {
-        let s = self.fmu.doStep(t, h, fmi2True);
-        self.check(s, || format!("fmi2DoStep(currentCommunicationPoint={t}, communicationStepSize={h})"))
-    }
-
-    /// The warnings the FMU logged, for the run's summary.
-    pub fn warnings(&self) -> Vec<String> {
-        self.log.warnings()
-    }
-}
-
-/// Keeps the FMU's log messages (the last few, and every warning up to a cap),
-/// so errors can show them; optionally traces every FMI call to stderr.
-struct Collector {
-    instance: String,
-    trace: bool,
-    inner: Mutex<CollectorState>,
-}
-
-#[derive(Default)]
-struct CollectorState {
-    recent: std::collections::VecDeque<String>,
-    warnings: Vec<String>,
-    dropped_warnings: usize,
-}
-
-const RECENT: usize = 8;
-const MAX_WARNINGS: usize = 20;
-
-impl Collector {
-    fn new(instance: &str, trace: bool) -> Self {
-        Collector { instance: instance.to_owned(), trace, inner: Mutex::new(CollectorState::default()) }
-    }
-
-    fn lock(&self) -> std::sync::MutexGuard<'_, CollectorState> {
-        self.inner.lock().unwrap_or_else(|e| e.into_inner())
-    }
-
-    /// The recent messages, formatted to follow an error line.
-    fn tail(&self) -> String {
-        let st = self.lock();
-        if st.recent.is_empty() {
-            return String::new();
-        }
-        let lines: Vec<String> = st.recent.iter().map(|m| format!("\n  FMU log: {m}")).collect();
-        lines.concat()
-    }
-
-    fn warnings(&self) -> Vec<String> {
-        let st = self.lock();
-        let mut w = st.warnings.clone();
-        if st.dropped_warnings > 0 {
-            w.push(format!("... and {} more warnings", st.dropped_warnings));
-        }
-        w
-    }
-}
-
-impl Logger for Collector {
-    fn log_call(&self, _status: fmi2Status, message: &str) {
-        if self.trace {
-            eprintln!("[FMI {}] {message}", self.instance);
-        }
-    }
-
-    fn log_message(&self, status: fmi2Status, category: &str, message: &str) {
-        let line = format!("[{status:?}] [{category}] {}", message.trim_end());
-        if self.trace {
-            eprintln!("[FMI {}] {line}", self.instance);
-        }
-        let mut st = self.lock();
-        if st.recent.len() == RECENT {
-            st.recent.pop_front();
-        }
-        st.recent.push_back(line.clone());
-        if status == fmi2Status::Warning {
-            if st.warnings.len() < MAX_WARNINGS {
-                st.warnings.push(line);
-            } else {
-                st.dropped_warnings += 1;
-            }
-        }
+        let v = self.fmi_version();
+        Instance::new(v, dir.path(), &self.model_identifier, self.guid(), instance_name, trace_calls)
+            .with_context(|| format!("instantiating {} ({v}) from {}", self.model_identifier, self.path.display()))
     }
 }
 

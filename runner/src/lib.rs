@@ -1,5 +1,6 @@
 //! The runner library (its binary is `shaketable`): runs the shaking-table FMUs (`target/fmu/ShakingTable.fmu`
-//! and `DobController.fmu`) through an FMI 2.0 co-simulation master and
+//! and `DobController.fmu`) through an FMI co-simulation master (FMI 2.0, or the FMI 3.0 archives
+//! in `target/fmu/fmi3/`) and
 //! reproduces the experiments of Iwasaki et al. (IFAC 2005).
 //!
 //! The FMUs are loaded as any master loads them (unzip, modelDescription.xml,
@@ -16,8 +17,10 @@ pub mod batch;
 pub mod calibrate;
 pub mod coupling;
 pub mod csv;
+pub mod description;
 pub mod fmu;
 pub mod identify;
+pub mod instance;
 pub mod label;
 pub mod master;
 pub mod metrics;

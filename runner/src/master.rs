@@ -171,8 +171,8 @@ fn start(fmu: &Fmu, name: &str, params: &[(u32, Value)], stop: f64, trace: bool)
     let inst = fmu.instantiate(name, trace)?;
     inst.setup_experiment(0.0, stop)?;
     for &(vr, v) in params {
-        let var = fmu.description.modelVariables.iter().find(|x| x.valueReference == vr).map(|x| x.name.as_str());
-        inst.set(vr, v).with_context(|| format!("setting {}.{} = {v}", fmu.model_identifier, var.unwrap_or("?")))?;
+        let var = fmu.name_of(vr).unwrap_or("?");
+        inst.set(vr, v).with_context(|| format!("setting {}.{var} = {v}", fmu.model_identifier))?;
     }
     inst.enter_initialization_mode()?;
     inst.exit_initialization_mode()?;

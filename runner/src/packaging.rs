@@ -7,6 +7,7 @@
 //! FMUs: about 7 s here), so it runs only when an archive is missing or older
 //! than a source file of a crate that goes into it.
 
+use crate::description::FmiVersion;
 use anyhow::{bail, Context, Result};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -18,7 +19,7 @@ pub const CONTROLLER_FMU: &str = "DobController.fmu";
 pub const SPECIMEN_FMU: &str = "Specimen.fmu";
 
 /// Crates whose sources end up in the FMUs (relative to the workspace root).
-const SOURCE_DIRS: [&str; 9] = [
+const SOURCE_DIRS: [&str; 10] = [
     "fmu-plant",
     "fmu-controller",
     "fmu-specimen",
@@ -26,6 +27,8 @@ const SOURCE_DIRS: [&str; 9] = [
     "dob-control",
     "fmi-raw",
     "fmi2-shell",
+    // The FMI 3.0 archives (target/fmu/fmi3), which packaging writes in the same run.
+    "fmi3-shell",
     "model-description",
     "packaging",
 ];
@@ -38,6 +41,15 @@ pub fn workspace_root() -> PathBuf {
 /// Where packaging puts the archives: `$CARGO_TARGET_DIR/fmu` or `<workspace>/target/fmu`.
 pub fn default_fmu_dir() -> PathBuf {
     ::packaging::fmu_dir()
+}
+
+/// Where packaging puts the archives of FMI `version`: [`default_fmu_dir`] for
+/// 2.0, its `fmi3` subdirectory for 3.0.
+pub fn default_fmu_dir_for(version: FmiVersion) -> PathBuf {
+    match version {
+        FmiVersion::V2 => default_fmu_dir(),
+        FmiVersion::V3 => default_fmu_dir().join("fmi3"),
+    }
 }
 
 fn modified(p: &Path) -> Option<SystemTime> {

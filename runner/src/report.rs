@@ -42,8 +42,23 @@ fn fmu_json(f: &Fmu) -> Json {
         "file": f.path.display().to_string(),
         "model_identifier": f.model_identifier,
         "guid": f.guid(),
-        "generation_tool": f.description.generationTool,
+        "generation_tool": f.description.generation_tool,
+        "fmi_version": f.description.fmi_version.major(),
     })
+}
+
+impl RunInfo<'_> {
+    /// The FMI version(s) of the FMUs that ran: "FMI 3.0", or e.g. "FMI 2.0 and FMI 3.0" for a mix.
+    pub fn fmi_versions(&self) -> String {
+        let mut v: Vec<String> = [Some(self.plant), Some(self.controller), self.specimen]
+            .into_iter()
+            .flatten()
+            .map(|f| f.fmi_version().to_string())
+            .collect();
+        v.sort();
+        v.dedup();
+        v.join(" and ")
+    }
 }
 
 /// The contents of `metrics.json`.
@@ -92,6 +107,7 @@ pub fn metrics_json(r: &Results, sum: &Summary, info: &RunInfo) -> Json {
         "settings": {
             "preset": info.settings.preset.name(),
             "master": info.settings.master.name(),
+            "fmi": info.fmi_versions(),
             "step_s": r.h,
             "steps": r.steps,
             "duration_s": r.steps as f64 * r.h,
@@ -347,6 +363,7 @@ pub fn report_md(r: &Results, sum: &Summary, info: &RunInfo, figures: &[(String,
             }),
         ),
         ("master algorithm", info.settings.master.name().to_owned()),
+        ("FMI version", info.fmi_versions()),
         ("communication step h", format!("{} s ({} steps)", r.h, r.steps)),
         ("duration", format!("{} s", r.steps as f64 * r.h)),
         ("reference", info.reference.clone()),

@@ -243,18 +243,15 @@ impl Instance {
                 let s = f.doStep(t, h, true, &mut event, &mut terminate, &mut early, &mut last);
                 let call = || format!("fmi3DoStep(currentCommunicationPoint={t}, communicationStepSize={h})");
                 self.check3(s, call)?;
-                let asked = match (terminate, early, event) {
-                    (true, ..) => "asked to terminate the simulation (terminateSimulation = true)",
-                    (_, true, _) => "returned early (earlyReturn = true), which this master did not allow",
-                    (.., true) => "needs event handling (eventHandlingNeeded = true), which this master does not do",
-                    _ => return Ok(()),
-                };
-                bail!(
-                    "{}: {} {asked}, at t = {t} s (lastSuccessfulTime = {last} s){}",
-                    self.name,
-                    call(),
-                    self.log.tail()
-                )
+                match refused_step(terminate, early, event) {
+                    None => Ok(()),
+                    Some(why) => bail!(
+                        "{}: {} {why}, at t = {t} s (lastSuccessfulTime = {last} s){}",
+                        self.name,
+                        call(),
+                        self.log.tail()
+                    ),
+                }
             }
         }
     }
@@ -262,6 +259,18 @@ impl Instance {
     /// The warnings the FMU logged, for the run's summary.
     pub fn warnings(&self) -> Vec<String> {
         self.log.warnings()
+    }
+}
+
+/// Why this master cannot go on after an fmi3DoStep whose status was fine but
+/// whose out-arguments were (terminateSimulation, earlyReturn,
+/// eventHandlingNeeded); None when it can.
+fn refused_step(terminate: bool, early: bool, event: bool) -> Option<&'static str> {
+    match (terminate, early, event) {
+        (true, ..) => Some("asked to terminate the simulation (terminateSimulation = true)"),
+        (_, true, _) => Some("returned early (earlyReturn = true), which this master did not allow"),
+        (.., true) => Some("needs event handling (eventHandlingNeeded = true), which this master does not do"),
+        _ => None,
     }
 }
 
@@ -352,5 +361,31 @@ impl fmi_rs::fmi3::log::Logger for Collector {
 
     fn log_message(&self, status: fmi3Status, category: &str, message: &str) {
         self.message(&format!("{status:?}"), status == fmi3Status::Warning, category, message);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi_rs::fmi3::log::Logger as _;
+
+    #[test]
+    fn a_step_that_asks_to_stop_is_refused_and_says_why() {
+        assert_eq!(refused_step(false, false, false), None);
+        assert!(refused_step(true, false, false).unwrap().contains("terminateSimulation = true"));
+        // Terminating wins over the other two: it is the FMU's own reason to stop.
+        assert!(refused_step(true, true, true).unwrap().contains("terminate"));
+        assert!(refused_step(false, true, false).unwrap().contains("earlyReturn = true"));
+        assert!(refused_step(false, false, true).unwrap().contains("eventHandlingNeeded = true"));
+    }
+
+    #[test]
+    fn fmi3_messages_reach_the_errors_and_warnings() {
+        let c = Collector::new("plant[x]", false);
+        c.log_message(fmi3Status::Warning, "logStatusWarning", "K_b is small\n");
+        c.log_message(fmi3Status::Error, "logStatusError", "state is not finite");
+        assert_eq!(c.warnings(), vec!["[fmi3Warning] [logStatusWarning] K_b is small".to_owned()]);
+        let tail = c.tail();
+        assert!(tail.contains("FMU log: [fmi3Error] [logStatusError] state is not finite"), "{tail}");
     }
 }

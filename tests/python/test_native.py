@@ -66,6 +66,18 @@ def test_jacobi_bit_identical(plant_fmu, controller_fmu):
 
 
 @needs_native
+def test_fmi3_archives_by_path_give_the_fmi2_run_bit_for_bit(plant_fmu, controller_fmu):
+    """The native master takes the FMI 3.0 archives (target/fmu/fmi3/) by their paths: it reads the version from
+    each modelDescription.xml. Same models, same calls: the same bits."""
+    fmi3 = plant_fmu.parent / "fmi3"
+    start = {"specimen_model": "linear", "K_b": 1.0e6}
+    a = native.run_closed_loop(plant_fmu, controller_fmu, start, {"dob_enabled": True}, N)
+    b = native.run_closed_loop(fmi3 / plant_fmu.name, fmi3 / controller_fmu.name, start, {"dob_enabled": True}, N)
+    for name in COLUMNS:
+        assert np.array_equal(a[name], b[name]), name
+
+
+@needs_native
 def test_errors_are_exceptions_with_the_masters_message(plant_fmu, controller_fmu):
     with pytest.raises(RuntimeError, match=r'run_closed_loop: .*ShakingTable has no variable named "K_bx"'):
         native.run_closed_loop(plant_fmu, controller_fmu, {"K_bx": 1.0}, {}, 10)

@@ -6,7 +6,9 @@ shortest round-trip representation, so equal text is equal bits). Errors are one
 """
 
 import json
+import shutil
 import subprocess
+import zipfile
 
 import pytest
 
@@ -75,6 +77,22 @@ def test_fmi_4_and_wrong_archives_are_one_line_errors(tmp_path):
     (tmp_path / "ShakingTable.fmu").write_text("not a zip archive")
     e = one_line_error("--fmi", "3", "--fmu-dir", tmp_path, "run", "--duration", "1")
     assert "unzipping" in e and "ShakingTable.fmu" in e, e
+
+
+def test_an_fmi3_archive_of_another_build_is_refused_with_the_fmus_message(tmp_path):
+    """The instantiationToken of the description is not the binary's: fmi3InstantiateCoSimulation fails and
+    says why; the runner's one line carries that message."""
+    src = FMI3_DIR / "ShakingTable.fmu"
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(tmp_path / src.name, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item)
+            if item.filename == "modelDescription.xml":
+                data = data.replace(b'instantiationToken="{', b'instantiationToken="{0', 1)
+            zout.writestr(item, data)
+    shutil.copy(FMI3_DIR / "DobController.fmu", tmp_path)
+    e = one_line_error("--fmu-dir", tmp_path, "run", "--duration", "1", "--out", tmp_path / "out")
+    assert "instantiating ShakingTable (FMI 3.0) from" in e, e
+    assert "FMU log: [fmi3Error] [logStatusError] fmi3InstantiateCoSimulation: instantiationToken" in e, e
 
 
 def test_the_fmi3_fmus_log_messages_reach_the_error(tmp_path):

@@ -118,6 +118,10 @@ class Slave:
     def __init__(self, path, instance_name=None, logging_on=False):
         self.path = str(path)
         self.md = read_model_description(self.path)
+        if self.md.fmiVersion != "2.0":
+            # This loop calls the FMI 2.0 C API; the native master (shaketable.native) reads either version.
+            raise ValueError(f"cosim.Slave: {self.path} is an FMI {self.md.fmiVersion} archive; the Python loop "
+                             f"drives FMI 2.0 archives only (master 'native' runs FMI 3.0 ones too)")
         self.vars = {v.name: v for v in self.md.modelVariables}
         self.enums = {t.name: t for t in self.md.typeDefinitions}
         self.log = LogCapture()

@@ -77,6 +77,12 @@ def test_fmi3_archives_by_path_give_the_fmi2_run_bit_for_bit(plant_fmu, controll
         assert np.array_equal(a[name], b[name]), name
 
 
+def test_the_python_loop_refuses_an_fmi3_archive_by_name(plant_fmu):
+    path = plant_fmu.parent / "fmi3" / plant_fmu.name
+    with pytest.raises(ValueError, match=r"is an FMI 3\.0 archive; the Python loop drives FMI 2\.0 archives only"):
+        cosim.Slave(path)
+
+
 @needs_native
 def test_errors_are_exceptions_with_the_masters_message(plant_fmu, controller_fmu):
     with pytest.raises(RuntimeError, match=r'run_closed_loop: .*ShakingTable has no variable named "K_bx"'):

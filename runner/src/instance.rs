@@ -68,13 +68,13 @@ impl Instance {
                     resources.is_dir().then_some(resources.as_path()),
                     instance_name,
                     guid,
-                    false,
-                    true,
-                    false,
-                    false,
+                    false, // visible
+                    true,  // loggingOn: the messages go into the errors
+                    false, // eventModeUsed
+                    false, // earlyReturnAllowed
                     log.clone(),
                     trace_calls,
-                    None,
+                    None, // no intermediate update
                 )
                 .map_err(|e| anyhow!("fmi3InstantiateCoSimulation failed: {e}{}", log.tail()))?;
                 Backend::V3(fmu, Cell::new((0.0, 0.0)))

@@ -424,7 +424,12 @@ fn calibrate_command(cli: &Cli, plant: &Fmu, controller: &Fmu, a: &CalibrateArgs
     let command = std::env::args().collect::<Vec<_>>().join(" ");
     let path = out_dir.join("nominal.txt");
     write_file(&path, &calibrate::fragment(&c.estimate, &command))?;
-    println!("Wrote {} (use it with: shaketable run|paper --nominal {})", path.display(), path.display());
+    println!(
+        "Wrote {} from the {} run (use it with: shaketable run|paper --nominal {})",
+        path.display(),
+        report::fmi_versions(&[plant, controller]),
+        path.display()
+    );
     Ok(())
 }
 

@@ -47,17 +47,19 @@ fn fmu_json(f: &Fmu) -> Json {
     })
 }
 
+/// The FMI version(s) of `fmus`: "FMI 3.0", or "FMI 2.0 and FMI 3.0" for a mix.
+pub fn fmi_versions(fmus: &[&Fmu]) -> String {
+    let mut v: Vec<String> = fmus.iter().map(|f| f.fmi_version().to_string()).collect();
+    v.sort();
+    v.dedup();
+    v.join(" and ")
+}
+
 impl RunInfo<'_> {
-    /// The FMI version(s) of the FMUs that ran: "FMI 3.0", or e.g. "FMI 2.0 and FMI 3.0" for a mix.
+    /// The FMI version(s) of the FMUs that ran.
     pub fn fmi_versions(&self) -> String {
-        let mut v: Vec<String> = [Some(self.plant), Some(self.controller), self.specimen]
-            .into_iter()
-            .flatten()
-            .map(|f| f.fmi_version().to_string())
-            .collect();
-        v.sort();
-        v.dedup();
-        v.join(" and ")
+        let all: Vec<&Fmu> = [Some(self.plant), Some(self.controller), self.specimen].into_iter().flatten().collect();
+        fmi_versions(&all)
     }
 }
 

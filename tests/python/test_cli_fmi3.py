@@ -112,3 +112,16 @@ def test_every_scenario_file_runs_with_fmi3(tmp_path, path):
                 if line.startswith("name")]
     assert set(declared) <= set(names), (declared, names)
     assert all(s["rms_table_acceleration"] > 0 for s in m["scenarios"]), stdout
+
+
+def test_calibrate_and_paper_take_fmi3_too(tmp_path):
+    """`calibrate` identifies the same actuator to the last digit through either version (same bits in, same
+    least squares); `paper` names the version in report.md."""
+    nominal = {}
+    for v in (2, 3):
+        out = tmp_path / f"cal{v}"
+        assert f"from the FMI {v}.0 run" in ok("--fmi", v, "calibrate", "--duration", "4", "--out", out)
+        nominal[v] = [line for line in (out / "nominal.txt").read_text().splitlines() if not line.startswith("#")]
+    assert len(nominal[3]) == 3 and nominal[3] == nominal[2], nominal
+    ok("--fmi", "3", "paper", "--duration", "2", "--no-pilot", "--out", tmp_path / "paper")
+    assert "- **FMI version**: FMI 3.0" in (tmp_path / "paper" / "report.md").read_text()

@@ -50,8 +50,18 @@ pub fn model_description_xml3<M: Exported3>() -> &'static CStr {
 }
 
 /// The value reference under which the FMI 3.0 description declares `time`.
+///
+/// Every fmi3Get/SetFloat64 asks for it, and finding it scans the whole table
+/// (kilobytes), so it is kept for the first table asked about, the only one
+/// in an FMU's library; another table (a test's) is scanned each time.
 pub fn time_vr<M: Model>() -> u32 {
-    model_description::xml3::time_vr(M::info())
+    static FIRST: OnceLock<(usize, u32)> = OnceLock::new();
+    let info = M::info();
+    let key = info as *const model_description::ModelInfo as usize;
+    match FIRST.get_or_init(|| (key, model_description::xml3::time_vr(info))) {
+        &(k, vr) if k == key => vr,
+        _ => model_description::xml3::time_vr(info),
+    }
 }
 
 /// The state check of the FMI 3.0 table: a call out of place is logged and

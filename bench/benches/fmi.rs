@@ -1,6 +1,7 @@
 //! The packaged FMUs through their C ABI (fmi-rs importer → exported fmi2*
-//! functions): per-call costs and the Gauss–Seidel closed loop. See
-//! `bench/src/lib.rs` for the exact calls of one closed-loop step.
+//! functions): per-call costs and the Gauss–Seidel closed loop, made by the
+//! runner's master (`runner::master::Stepper`). See `bench/src/lib.rs` for
+//! the exact calls of one closed-loop step.
 //!
 //! Every figure is per call (or per closed-loop step of 0.2 ms). Stepping
 //! benchmarks run in windows of at most 40 s of simulated time, rewound with
@@ -26,10 +27,10 @@ const ONE_SECOND: u64 = 5000;
 fn plant_calls(c: &mut Criterion) {
     let mut g = c.benchmark_group("plant");
     let mut lp = loop_at(&Scenario::new(Specimen::Linear6_6, true), ONE_SECOND);
-    g.bench_function("getReal_3", |b| b.iter_custom(|n| lp.time(n, ClosedLoop::plant_get)));
+    g.bench_function("getReal_4", |b| b.iter_custom(|n| lp.time(n, ClosedLoop::plant_get)));
     g.bench_function("setReal_1", |b| b.iter_custom(|n| lp.time(n, ClosedLoop::plant_set)));
     // A get after a set: the outputs are recomputed (Model::calculate).
-    g.bench_function("setReal_1+getReal_3", |b| {
+    g.bench_function("setReal_1+getReal_4", |b| {
         b.iter_custom(|n| {
             lp.time(n, |lp| {
                 lp.plant_set();
@@ -52,8 +53,8 @@ fn plant_calls(c: &mut Criterion) {
 fn controller_calls(c: &mut Criterion) {
     let mut g = c.benchmark_group("controller");
     let mut lp = loop_at(&Scenario::new(Specimen::Linear6_6, true), ONE_SECOND);
-    g.bench_function("setReal_3", |b| b.iter_custom(|n| lp.time(n, ClosedLoop::controller_set)));
-    g.bench_function("setReal_3+getReal_1", |b| {
+    g.bench_function("setReal_4", |b| b.iter_custom(|n| lp.time(n, ClosedLoop::controller_set)));
+    g.bench_function("setReal_4+getReal_1", |b| {
         b.iter_custom(|n| {
             lp.time(n, |lp| {
                 lp.controller_set();

@@ -7,11 +7,13 @@
 //! importer, whose `getReal`/`setReal`/`doStep` are direct calls of the
 //! exported `fmi2*` functions. Nothing here is shipped.
 //!
-//! One closed-loop step at t_n = n·h, as `runner/src/master.rs` makes it:
+//! The closed loop is the runner's own master (`runner::master::Stepper`,
+//! with the connections of `ssp/ThreeFmu/SystemStructure.ssd`) over ports
+//! ([`Raw`]) that call fmi-rs directly. One Gauss–Seidel step at t_n = n·h:
 //!
 //! ```text
-//! plant.fmi2GetReal([piston_displacement, table_acceleration_sensor, cylinder_pressure])
-//! controller.fmi2SetReal([piston_displacement, table_acceleration, cylinder_pressure])
+//! plant.fmi2GetReal([piston_displacement, table_acceleration_sensor, cylinder_pressure, specimen_force_sensor])
+//! controller.fmi2SetReal([piston_displacement, table_acceleration, cylinder_pressure, specimen_force_measured])
 //! controller.fmi2GetReal([valve_command])
 //! plant.fmi2SetReal([valve_command])
 //! plant.fmi2DoStep(t_n, h)
@@ -20,13 +22,16 @@
 //!
 //! i.e. four get/set calls (one per direction and FMU, each with all its value
 //! references) and two doSteps. [`ClosedLoop::gauss_seidel_scalar`] makes the
-//! same exchange with one value reference per call (eight get/set calls).
+//! same exchange with one value reference per call (ten get/set calls).
 
 use fmi_rs::fmi2::types::{fmi2FMUstate, fmi2Status};
 use fmi_rs::fmi2::{CS, FMU2};
 use fmi_rs::model_description::fmi2::ModelDescription;
 use packaging::import::{Captured, Unpacked};
+use runner::master::{MasterKind, Port, Reads, Stepper};
+use std::cell::Cell;
 use std::path::Path;
+use std::rc::Rc;
 use std::sync::Arc;
 
 /// The paper's 6.6 Hz specimen, on which the degrading, Bouc–Wen and energy specimens are built.
@@ -235,51 +240,93 @@ fn set(fmu: &FMU2<CS>, u: &Unpacked, name: &str, v: Value) -> Result<(), String>
     }
 }
 
-/// Plant outputs the controller reads, in the order of [`CONTROLLER_INPUTS`].
-pub const PLANT_TO_CONTROLLER: [&str; 3] = ["piston_displacement", "table_acceleration_sensor", "cylinder_pressure"];
-/// Controller inputs fed from [`PLANT_TO_CONTROLLER`].
-pub const CONTROLLER_INPUTS: [&str; 3] = ["piston_displacement", "table_acceleration", "cylinder_pressure"];
-/// What the runner records at every step besides the coupling signals.
-pub const PLANT_RECORDED: [&str; 6] = [
-    "piston_displacement",
-    "table_acceleration_sensor",
-    "cylinder_pressure",
-    "table_acceleration",
-    "specimen_force",
-    "table_displacement",
-];
-pub const CONTROLLER_RECORDED: [&str; 5] =
-    ["valve_command", "displacement_reference", "disturbance_estimate", "dob_command", "acceleration_reference_used"];
+/// One instance's fmi-rs handle as a port of the runner's master
+/// (`runner::master::Port`). No status is checked per call (that would be
+/// timed): each is OR'ed into a word shared by the loop's ports, which
+/// [`ClosedLoop::check`] reads after the timed loop; so no call returns Err.
+/// `scalar` makes one call per value reference.
+#[derive(Clone)]
+pub struct Raw {
+    pub fmu: Arc<FMU2<CS>>,
+    status: Rc<Cell<i32>>,
+    scalar: bool,
+}
 
-/// Two instances coupled Gauss–Seidel, at communication step [`H`].
+impl Raw {
+    #[inline]
+    fn or(&self, s: i32) -> anyhow::Result<()> {
+        self.status.set(self.status.get() | s);
+        Ok(())
+    }
+}
+
+impl Port for Raw {
+    #[inline]
+    fn get_real(&self, vrs: &[u32], values: &mut [f64]) -> anyhow::Result<()> {
+        if self.scalar {
+            let calls = vrs.chunks(1).zip(values.chunks_mut(1));
+            return self.or(calls.fold(0, |s, (v, y)| s | self.fmu.getReal(v, y) as i32));
+        }
+        self.or(self.fmu.getReal(vrs, values) as i32)
+    }
+
+    #[inline]
+    fn set_real(&self, vrs: &[u32], values: &[f64]) -> anyhow::Result<()> {
+        if self.scalar {
+            let calls = vrs.chunks(1).zip(values.chunks(1));
+            return self.or(calls.fold(0, |s, (v, y)| s | self.fmu.setReal(v, y) as i32));
+        }
+        self.or(self.fmu.setReal(vrs, values) as i32)
+    }
+
+    #[inline]
+    fn do_step(&self, t: f64, h: f64) -> anyhow::Result<()> {
+        self.or(self.fmu.doStep(t, h, 0) as i32)
+    }
+}
+
+/// A status bit no FMI status has: a master call returned Err.
+const MASTER_ERR: i32 = 1 << 8;
+
+/// Two instances coupled Gauss–Seidel by the runner's master
+/// (`runner::master::Stepper`, the connections of the SSP system structure),
+/// at communication step [`H`] (or the `h` of [`trace`]).
 pub struct ClosedLoop {
-    pub plant: Arc<FMU2<CS>>,
-    pub controller: Arc<FMU2<CS>>,
+    /// The master exchanging the coupled signals only: the four get/set calls
+    /// of the module's table.
+    pub coupled: Stepper<'static, Raw>,
+    /// The same exchange with one value reference per call.
+    pub scalar: Stepper<'static, Raw>,
+    /// The same, reading every output the runner records.
+    pub recording: Stepper<'static, Raw>,
     /// Messages the instances logged (only warnings and errors reach here).
     pub plant_log: Arc<Captured>,
     pub controller_log: Arc<Captured>,
-    pub p_out: [u32; 3],
-    pub p_in: [u32; 1],
-    pub c_in: [u32; 3],
-    pub c_out: [u32; 1],
-    pub p_rec: [u32; 6],
-    pub c_rec: [u32; 5],
-    pub y: [f64; 3],
-    pub u: [f64; 1],
-    pub y_rec: [f64; 6],
-    pub u_rec: [f64; 5],
-    /// Index of the current communication point t_n = n·H.
+    /// Index of the current communication point t_n = n·h.
     pub n: u64,
+    h: f64,
     /// OR of every status returned in the hot loop (0 = all fmi2OK).
-    status: i32,
+    status: Rc<Cell<i32>>,
     saved: [fmi2FMUstate; 2],
     saved_n: u64,
+}
+
+/// A variable's value reference by name, or an error naming both.
+fn lookup(u: &Unpacked) -> impl Fn(&str) -> anyhow::Result<u32> + '_ {
+    move |name| {
+        let v = u.description.variable_by_name(name);
+        v.map(|v| v.valueReference).map_err(|_| anyhow::anyhow!("{} has no variable {name}", u.model_identifier))
+    }
 }
 
 impl ClosedLoop {
     /// Instantiates, parameterises and initialises both FMUs at t = 0, and
     /// saves their state there (see [`Self::rewind`]).
     pub fn new(plant: &Unpacked, controller: &Unpacked, sc: &Scenario) -> Result<ClosedLoop, String> {
+        ClosedLoop::with_step(plant, controller, sc, H)
+    }
+
+    fn with_step(plant: &Unpacked, controller: &Unpacked, sc: &Scenario, h: f64) -> Result<ClosedLoop, String> {
         let (p, plant_log) = plant.instantiate("plant")?;
         let (c, controller_log) = controller.instantiate("controller")?;
         for (fmu, what) in [(&p, "plant"), (&c, "controller")] {
@@ -304,24 +351,22 @@ impl ClosedLoop {
             // unconnected external force is warned of).
             set(&p, plant, "specimen_force_external", Value::Real(0.0))?;
         }
-        let vrs = |u: &Unpacked, names: &[&str]| -> Vec<u32> { names.iter().map(|n| u.vr(n)).collect() };
+        let status = Rc::new(Cell::new(0));
+        let (p_vr, c_vr) = (lookup(plant), lookup(controller));
+        let master = |scalar: bool, reads: Reads| {
+            let port = |fmu: &Arc<FMU2<CS>>| Raw { fmu: fmu.clone(), status: status.clone(), scalar };
+            Stepper::connect(port(&p), port(&c), [&p_vr, &c_vr], MasterKind::GaussSeidel, h, reads)
+                .map_err(|e| format!("{e:#}"))
+        };
         let mut lp = ClosedLoop {
-            p_out: vrs(plant, &PLANT_TO_CONTROLLER).try_into().unwrap(),
-            p_in: [plant.vr("valve_command")],
-            c_in: vrs(controller, &CONTROLLER_INPUTS).try_into().unwrap(),
-            c_out: [controller.vr("valve_command")],
-            p_rec: vrs(plant, &PLANT_RECORDED).try_into().unwrap(),
-            c_rec: vrs(controller, &CONTROLLER_RECORDED).try_into().unwrap(),
-            plant: p,
-            controller: c,
+            coupled: master(false, Reads::Coupled)?,
+            scalar: master(true, Reads::Coupled)?,
+            recording: master(false, Reads::Recorded)?,
             plant_log,
             controller_log,
-            y: [0.0; 3],
-            u: [0.0; 1],
-            y_rec: [0.0; 6],
-            u_rec: [0.0; 5],
             n: 0,
-            status: 0,
+            h,
+            status,
             saved: [std::ptr::null_mut(); 2],
             saved_n: 0,
         };
@@ -335,91 +380,91 @@ impl ClosedLoop {
         ClosedLoop::new(p, c, sc)
     }
 
-    fn t(&self) -> f64 {
-        self.n as f64 * H
+    pub fn plant(&self) -> &FMU2<CS> {
+        &self.coupled.plant.fmu
     }
 
-    /// plant.fmi2GetReal of the three outputs the controller reads.
+    pub fn controller(&self) -> &FMU2<CS> {
+        &self.coupled.ctrl.fmu
+    }
+
+    fn t(&self) -> f64 {
+        self.n as f64 * self.h
+    }
+
+    /// Keeps a master call's outcome for [`Self::check`] (a [`Raw`] port never fails).
+    #[inline]
+    fn keep(&self, r: anyhow::Result<()>) {
+        if r.is_err() {
+            self.status.set(self.status.get() | MASTER_ERR);
+        }
+    }
+
+    /// plant.fmi2GetReal of the outputs the controller reads.
     #[inline]
     pub fn plant_get(&mut self) {
-        self.status |= self.plant.getReal(&self.p_out, &mut self.y) as i32;
+        let r = self.coupled.plant_get();
+        self.keep(r);
     }
 
     /// plant.fmi2SetReal of the valve command.
     #[inline]
     pub fn plant_set(&mut self) {
-        self.status |= self.plant.setReal(&self.p_in, &self.u) as i32;
+        self.keep(self.coupled.plant_set());
     }
 
-    /// controller.fmi2SetReal of its three sensor inputs.
+    /// controller.fmi2SetReal of its sensor inputs.
     #[inline]
     pub fn controller_set(&mut self) {
-        self.status |= self.controller.setReal(&self.c_in, &self.y) as i32;
+        self.keep(self.coupled.controller_set());
     }
 
     /// controller.fmi2GetReal of the valve command.
     #[inline]
     pub fn controller_get(&mut self) {
-        self.status |= self.controller.getReal(&self.c_out, &mut self.u) as i32;
+        let r = self.coupled.controller_get();
+        self.keep(r);
+    }
+
+    #[inline]
+    fn step_with(&mut self, which: fn(&mut ClosedLoop) -> &mut Stepper<'static, Raw>) {
+        let n = self.n as usize;
+        let m = which(self);
+        let r = m.exchange(n).and_then(|()| m.do_step(n, n + 1));
+        self.keep(r);
+        self.n += 1;
     }
 
     /// One Gauss–Seidel step: four get/set calls, two doSteps.
     #[inline]
     pub fn gauss_seidel(&mut self) {
-        let t = self.t();
-        self.plant_get();
-        self.controller_set();
-        self.controller_get();
-        self.plant_set();
-        self.status |= self.plant.doStep(t, H, 0) as i32 | self.controller.doStep(t, H, 0) as i32;
-        self.n += 1;
+        self.step_with(|lp| &mut lp.coupled);
     }
 
-    /// The same exchange with one value reference per call: eight get/set calls.
+    /// The same exchange with one value reference per call.
     #[inline]
     pub fn gauss_seidel_scalar(&mut self) {
-        let t = self.t();
-        let mut s = 0;
-        for i in 0..3 {
-            s |= self.plant.getReal(&self.p_out[i..=i], &mut self.y[i..=i]) as i32;
-        }
-        for i in 0..3 {
-            s |= self.controller.setReal(&self.c_in[i..=i], &self.y[i..=i]) as i32;
-        }
-        s |= self.controller.getReal(&self.c_out, &mut self.u) as i32;
-        s |= self.plant.setReal(&self.p_in, &self.u) as i32;
-        s |= self.plant.doStep(t, H, 0) as i32;
-        s |= self.controller.doStep(t, H, 0) as i32;
-        self.status |= s;
-        self.n += 1;
+        self.step_with(|lp| &mut lp.scalar);
     }
 
-    /// As the runner does: reads the 6 recorded plant outputs and 5 controller
-    /// outputs (four get/set calls, two doSteps).
+    /// As the runner does: reads every output it records (four get/set
+    /// calls, two doSteps).
     #[inline]
     pub fn gauss_seidel_recording(&mut self) {
-        let t = self.t();
-        let mut s = self.plant.getReal(&self.p_rec, &mut self.y_rec) as i32;
-        s |= self.controller.setReal(&self.c_in, &self.y_rec[..3]) as i32;
-        s |= self.controller.getReal(&self.c_rec, &mut self.u_rec) as i32;
-        s |= self.plant.setReal(&self.p_in, &self.u_rec[..1]) as i32;
-        s |= self.plant.doStep(t, H, 0) as i32;
-        s |= self.controller.doStep(t, H, 0) as i32;
-        self.status |= s;
-        self.n += 1;
+        self.step_with(|lp| &mut lp.recording);
     }
 
     /// Only the plant's doStep, its input held.
     #[inline]
     pub fn plant_step(&mut self) {
-        self.status |= self.plant.doStep(self.t(), H, 0) as i32;
+        self.keep(self.coupled.plant.do_step(self.t(), self.h));
         self.n += 1;
     }
 
     /// Only the controller's doStep, its inputs held.
     #[inline]
     pub fn controller_step(&mut self) {
-        self.status |= self.controller.doStep(self.t(), H, 0) as i32;
+        self.keep(self.coupled.ctrl.do_step(self.t(), self.h));
         self.n += 1;
     }
 
@@ -430,38 +475,47 @@ impl ClosedLoop {
 
     /// Saves both instances' state here (fmi2GetFMUstate).
     pub fn save(&mut self) -> Result<(), String> {
-        ok("plant.fmi2GetFMUstate", self.plant.getFMUstate(&mut self.saved[0]))?;
-        ok("controller.fmi2GetFMUstate", self.controller.getFMUstate(&mut self.saved[1]))?;
+        ok("plant.fmi2GetFMUstate", self.coupled.plant.fmu.getFMUstate(&mut self.saved[0]))?;
+        ok("controller.fmi2GetFMUstate", self.coupled.ctrl.fmu.getFMUstate(&mut self.saved[1]))?;
         self.saved_n = self.n;
         Ok(())
     }
 
     /// Back to the saved state (fmi2SetFMUstate).
     pub fn rewind(&mut self) {
-        self.status |= self.plant.setFMUstate(self.saved[0]) as i32;
-        self.status |= self.controller.setFMUstate(self.saved[1]) as i32;
+        self.set_state(0);
+        self.set_state(1);
         self.n = self.saved_n;
+    }
+
+    fn fmu(&self, which: usize) -> &FMU2<CS> {
+        if which == 0 {
+            self.plant()
+        } else {
+            self.controller()
+        }
     }
 
     /// fmi2GetFMUstate of instance `which` (0 plant, 1 controller) into its saved handle.
     #[inline]
     pub fn get_state(&mut self, which: usize) {
-        let fmu = if which == 0 { &self.plant } else { &self.controller };
-        self.status |= fmu.getFMUstate(&mut self.saved[which]) as i32;
+        let mut state = self.saved[which];
+        let s = self.fmu(which).getFMUstate(&mut state) as i32;
+        self.saved[which] = state;
+        self.status.set(self.status.get() | s);
     }
 
     /// fmi2SetFMUstate of instance `which` from its saved handle.
     #[inline]
     pub fn set_state(&mut self, which: usize) {
-        let fmu = if which == 0 { &self.plant } else { &self.controller };
-        self.status |= fmu.setFMUstate(self.saved[which]) as i32;
+        let s = self.fmu(which).setFMUstate(self.saved[which]) as i32;
+        self.status.set(self.status.get() | s);
     }
 
     /// The serialized size of instance `which`'s saved state, in bytes.
     pub fn serialized_size(&self, which: usize) -> Result<usize, String> {
-        let fmu = if which == 0 { &self.plant } else { &self.controller };
         let mut n = 0;
-        ok("fmi2SerializedFMUstateSize", fmu.serializedFMUstateSize(self.saved[which], &mut n))?;
+        ok("fmi2SerializedFMUstateSize", self.fmu(which).serializedFMUstateSize(self.saved[which], &mut n))?;
         Ok(n)
     }
 
@@ -470,14 +524,14 @@ impl ClosedLoop {
     /// simulated time; returns the time spent stepping.
     pub fn time_variable_steps(&mut self, iters: u64, hs: &[f64]) -> std::time::Duration {
         self.rewind();
-        let t0 = self.saved_n as f64 * H;
+        let t0 = self.saved_n as f64 * self.h;
         let (mut t, mut spent, mut k) = (t0, std::time::Duration::ZERO, 0usize);
         let mut left = iters;
         while left > 0 {
             let began = std::time::Instant::now();
             while left > 0 && t - t0 < 30.0 {
                 let h = hs[k % hs.len()];
-                self.status |= self.plant.doStep(t, h, 0) as i32;
+                self.keep(self.coupled.plant.do_step(t, h));
                 t += h;
                 k += 1;
                 left -= 1;
@@ -500,15 +554,13 @@ impl ClosedLoop {
 
     /// Err if any call in the hot loop returned anything but fmi2OK.
     pub fn check(&self) -> Result<(), String> {
-        if self.status == 0 {
-            Ok(())
-        } else {
-            Err(format!(
-                "an FMI call returned status bits {:#x}; plant said {:?}, controller said {:?}",
-                self.status,
+        match self.status.get() {
+            0 => Ok(()),
+            s => Err(format!(
+                "an FMI call returned status bits {s:#x}; plant said {:?}, controller said {:?}",
                 self.plant_log.last(),
                 self.controller_log.last()
-            ))
+            )),
         }
     }
 
@@ -535,10 +587,10 @@ impl ClosedLoop {
 
 impl Drop for ClosedLoop {
     fn drop(&mut self) {
-        let [p, c] = &mut self.saved;
-        for (fmu, s) in [(&self.plant, p), (&self.controller, c)] {
+        for which in [0, 1] {
+            let mut s = self.saved[which];
             if !s.is_null() {
-                fmu.freeFMUstate(s);
+                self.fmu(which).freeFMUstate(&mut s);
             }
         }
     }
@@ -573,34 +625,29 @@ pub const TRACED_CONTROLLER: [&str; 6] = [
 /// per point), for bit-for-bit comparisons of two builds. With the external
 /// specimen, the master feeds `specimen_force_external` = 2 kN·sin(2π·7 Hz·t).
 pub fn trace(plant: &Unpacked, controller: &Unpacked, sc: &Scenario, h: f64, steps: u64) -> Result<Vec<f64>, String> {
-    let lp = ClosedLoop::new(plant, controller, sc)?;
+    let mut lp = ClosedLoop::with_step(plant, controller, sc, h)?;
     let po: Vec<u32> = TRACED_PLANT.iter().map(|n| plant.vr(n)).collect();
     let co: Vec<u32> = TRACED_CONTROLLER.iter().map(|n| controller.vr(n)).collect();
     let force = [plant.vr("specimen_force_external")];
     let mut yp = vec![0.0; po.len()];
     let mut yc = vec![0.0; co.len()];
     let mut rows = Vec::with_capacity((steps as usize + 1) * (po.len() + co.len()));
-    let mut u = [0.0];
-    let mut y = [0.0; 3];
-    for n in 0..=steps {
+    for n in 0..=steps as usize {
         let t = n as f64 * h;
         let mut s = 0;
         if sc.specimen == Specimen::External {
-            s |= lp.plant.setReal(&force, &[2e3 * (std::f64::consts::TAU * 7.0 * t).sin()]) as i32;
+            s |= lp.plant().setReal(&force, &[2e3 * (std::f64::consts::TAU * 7.0 * t).sin()]) as i32;
         }
-        s |= lp.plant.getReal(&lp.p_out, &mut y) as i32;
-        s |= lp.controller.setReal(&lp.c_in, &y) as i32;
-        s |= lp.controller.getReal(&lp.c_out, &mut u) as i32;
-        s |= lp.plant.setReal(&lp.p_in, &u) as i32;
-        s |= lp.plant.getReal(&po, &mut yp) as i32;
-        s |= lp.controller.getReal(&co, &mut yc) as i32;
+        let r = lp.coupled.exchange(n);
+        lp.keep(r);
+        s |= lp.plant().getReal(&po, &mut yp) as i32;
+        s |= lp.controller().getReal(&co, &mut yc) as i32;
         rows.extend_from_slice(&yp);
         rows.extend_from_slice(&yc);
-        if n < steps {
-            s |= lp.plant.doStep(t, h, 0) as i32;
-            s |= lp.controller.doStep(t, h, 0) as i32;
+        if n < steps as usize {
+            lp.keep(lp.coupled.do_step(n, steps as usize));
         }
-        if s != 0 {
+        if s != 0 || lp.check().is_err() {
             return Err(format!("{}: an FMI call failed at t = {t} s: {}", sc.name(), lp.plant_log.last()));
         }
     }

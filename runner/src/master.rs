@@ -67,13 +67,31 @@ pub const PLANT_RECORDED: [&str; 3] = ["table_acceleration", "specimen_force", "
 pub const CONTROLLER_RECORDED: [&str; 4] =
     ["displacement_reference", "disturbance_estimate", "dob_command", "acceleration_reference_used"];
 
+/// What an exchange reads besides the connections.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reads {
+    /// Every recorded output ([`recorded`]): what [`simulate`] records.
+    Recorded,
+    /// Only the outputs the connections take (the benchmarks' bare exchange).
+    Coupled,
+}
+
 /// The recorded names, in column order: `(plant, controller, specimen)`.
 /// The plant's sensors come first (in the order of the connections, so one
 /// slice feeds the controller), the controller's command first; with a
 /// specimen, the plant outputs it takes that are not yet recorded follow.
 pub fn recorded(with_specimen: bool) -> Result<(Vec<&'static str>, Vec<&'static str>, Vec<&'static str>)> {
+    exchanged(with_specimen, Reads::Recorded)
+}
+
+/// The names an exchange reads, as [`recorded`] orders them.
+fn exchanged(with_specimen: bool, reads: Reads) -> Result<(Vec<&'static str>, Vec<&'static str>, Vec<&'static str>)> {
     let mut plant: Vec<&str> = coupling::sensors()?.into_iter().map(|(o, _)| o).collect();
-    plant.extend(PLANT_RECORDED);
+    let mut controller = vec![coupling::command()?.0];
+    if reads == Reads::Recorded {
+        plant.extend(PLANT_RECORDED);
+        controller.extend(CONTROLLER_RECORDED);
+    }
     let mut specimen = Vec::new();
     if with_specimen {
         for (o, _) in coupling::between(Side::Plant, Side::Specimen)? {
@@ -83,8 +101,6 @@ pub fn recorded(with_specimen: bool) -> Result<(Vec<&'static str>, Vec<&'static 
         }
         specimen = coupling::between(Side::Specimen, Side::Plant)?.into_iter().map(|(o, _)| o).collect();
     }
-    let mut controller = vec![coupling::command()?.0];
-    controller.extend(CONTROLLER_RECORDED);
     Ok((plant, controller, specimen))
 }
 
@@ -231,13 +247,40 @@ impl SpecimenWiring {
     }
 }
 
+/// The calls the master makes on one started instance. The runner's
+/// [`Instance`] checks every status; the benchmarks implement it on raw
+/// handles, to time the master's own exchange call by call.
+pub trait Port {
+    fn get_real(&self, vrs: &[u32], values: &mut [f64]) -> Result<()>;
+    fn set_real(&self, vrs: &[u32], values: &[f64]) -> Result<()>;
+    fn do_step(&self, t: f64, h: f64) -> Result<()>;
+}
+
+impl Port for Instance {
+    #[inline]
+    fn get_real(&self, vrs: &[u32], values: &mut [f64]) -> Result<()> {
+        Instance::get_real(self, vrs, values)
+    }
+    #[inline]
+    fn set_real(&self, vrs: &[u32], values: &[f64]) -> Result<()> {
+        Instance::set_real(self, vrs, values)
+    }
+    #[inline]
+    fn do_step(&self, t: f64, h: f64) -> Result<()> {
+        Instance::do_step(self, t, h)
+    }
+}
+
+/// A variable's value reference by name, in one FMU.
+pub type Lookup<'l> = &'l dyn Fn(&str) -> Result<u32>;
+
 /// The master's state between communication points: the started instances,
 /// their value references and the buffers of one exchange (nothing is
 /// allocated per step). [`simulate`] records with it; the benchmarks time it.
-pub struct Stepper<'a> {
-    pub plant: Instance,
-    pub ctrl: Instance,
-    pub spec: Option<Instance>,
+pub struct Stepper<'a, P: Port = Instance> {
+    pub plant: P,
+    pub ctrl: P,
+    pub spec: Option<P>,
     kind: MasterKind,
     h: f64,
     reference: Option<(&'a [f64], f64)>,
@@ -248,14 +291,14 @@ pub struct Stepper<'a> {
     c_ref: [u32; 1],
     c_out: Vec<u32>,
     wiring: SpecimenWiring,
-    /// The recorded outputs at the last exchange: plant, controller, specimen.
+    /// The outputs read at the last exchange: plant, controller, specimen.
     pub y_p: Vec<f64>,
     pub y_c: Vec<f64>,
     pub y_s: Vec<f64>,
     early: Vec<f64>,
     late: Vec<f64>,
     again: Vec<f64>,
-    /// The recorded names, as [`recorded`] gives them.
+    /// The names read, as [`recorded`] orders them.
     pub names: (Vec<&'static str>, Vec<&'static str>, Vec<&'static str>),
 }
 
@@ -263,9 +306,9 @@ fn gather(from: &[f64], at: &[usize], to: &mut [f64]) {
     at.iter().zip(to.iter_mut()).for_each(|(&i, y)| *y = from[i]);
 }
 
-impl<'a> Stepper<'a> {
+impl<'a> Stepper<'a, Instance> {
     /// Instantiates and initializes the FMUs of `s` (parameters set), ready for the exchange at t_0.
-    pub fn new(s: &Setup<'a>) -> Result<Stepper<'a>> {
+    pub fn new(s: &Setup<'a>) -> Result<Stepper<'a, Instance>> {
         let stop = s.steps as f64 * s.h;
         let plant = start(s.plant, &format!("plant[{}]", s.label), s.plant_params, stop, s.trace)?;
         let ctrl = start(s.controller, &format!("controller[{}]", s.label), s.controller_params, stop, s.trace)?;
@@ -273,23 +316,59 @@ impl<'a> Stepper<'a> {
             Some((f, params)) => Some(start(f, &format!("specimen[{}]", s.label), params, stop, s.trace)?),
             None => None,
         };
-        let names = recorded(spec.is_some())?;
-        let sensors = coupling::sensors()?;
-        let c_in = s.controller.vrs(&sensors.iter().map(|&(_, i)| i).collect::<Vec<_>>())?;
         let wiring = match s.specimen {
-            Some((f, _)) => SpecimenWiring::new(s.plant, f, &names.0)?,
+            Some((f, _)) => SpecimenWiring::new(s.plant, f, &recorded(true)?.0)?,
             None => SpecimenWiring::default(),
         };
+        let vr: [Lookup; 2] = [&|n| s.plant.vr(n), &|n| s.controller.vr(n)];
+        let mut st = Stepper::build(plant, ctrl, vr, s.kind, s.h, Reads::Recorded, (spec, wiring))?;
+        st.reference = s.reference;
+        Ok(st)
+    }
+
+    /// Terminates the instances and returns the warnings they logged.
+    pub fn finish(self) -> Result<Vec<String>> {
+        self.plant.terminate()?;
+        self.ctrl.terminate()?;
+        if let Some(sp) = &self.spec {
+            sp.terminate()?;
+        }
+        let spec = self.spec.iter().flat_map(|sp| sp.warnings());
+        Ok(self.plant.warnings().into_iter().chain(self.ctrl.warnings()).chain(spec).collect())
+    }
+}
+
+impl<'a, P: Port> Stepper<'a, P> {
+    /// The plant and the controller, started elsewhere (parameters set,
+    /// initialized), coupled by the connections without a specimen FMU and
+    /// without an external reference; `vr` looks up the plant's and the
+    /// controller's value references by name.
+    pub fn connect(plant: P, ctrl: P, vr: [Lookup; 2], kind: MasterKind, h: f64, reads: Reads) -> Result<Self> {
+        Stepper::build(plant, ctrl, vr, kind, h, reads, (None, SpecimenWiring::default()))
+    }
+
+    fn build(
+        plant: P,
+        ctrl: P,
+        [p_vr, c_vr]: [Lookup; 2],
+        kind: MasterKind,
+        h: f64,
+        reads: Reads,
+        (spec, wiring): (Option<P>, SpecimenWiring),
+    ) -> Result<Self> {
+        let names = exchanged(spec.is_some(), reads)?;
+        let vrs = |vr: Lookup, names: &[&str]| names.iter().map(|n| vr(n)).collect::<Result<Vec<u32>>>();
+        let sensors = coupling::sensors()?;
         Ok(Stepper {
-            kind: s.kind,
-            h: s.h,
-            reference: s.reference,
+            kind,
+            h,
+            reference: None,
             n_sens: sensors.len(),
-            p_out: s.plant.vrs(&names.0)?,
-            p_in: [s.plant.vr(coupling::command()?.1)?],
-            c_in,
-            c_ref: [s.controller.vr("acceleration_reference")?],
-            c_out: s.controller.vrs(&names.1)?,
+            p_out: vrs(p_vr, &names.0)?,
+            p_in: [p_vr(coupling::command()?.1)?],
+            c_in: vrs(c_vr, &sensors.iter().map(|&(_, i)| i).collect::<Vec<_>>())?,
+            c_ref: [c_vr("acceleration_reference")?],
+            c_out: vrs(c_vr, &names.1)?,
             y_p: vec![0.0; names.0.len()],
             y_c: vec![0.0; names.1.len()],
             y_s: vec![0.0; names.2.len()],
@@ -304,30 +383,56 @@ impl<'a> Stepper<'a> {
         })
     }
 
-    /// The exchange at t_n = n·h: every connection made, the recorded outputs in `y_*`.
+    // The four calls of the two-FMU exchange, one by one (the benchmarks
+    // time each); Gauss–Seidel makes them in this order.
+
+    /// The plant's outputs into `y_p`.
+    #[inline]
+    pub fn plant_get(&mut self) -> Result<()> {
+        self.plant.get_real(&self.p_out, &mut self.y_p)
+    }
+
+    /// The plant's sensors (from `y_p`) on the controller.
+    #[inline]
+    pub fn controller_set(&self) -> Result<()> {
+        self.ctrl.set_real(&self.c_in, &self.y_p[..self.n_sens])
+    }
+
+    /// The controller's outputs into `y_c`.
+    #[inline]
+    pub fn controller_get(&mut self) -> Result<()> {
+        self.ctrl.get_real(&self.c_out, &mut self.y_c)
+    }
+
+    /// The controller's command (from `y_c`) on the plant.
+    #[inline]
+    pub fn plant_set(&self) -> Result<()> {
+        self.plant.set_real(&self.p_in, &self.y_c[..1])
+    }
+
+    /// The exchange at t_n = n·h: every connection made, the outputs read in `y_*`.
     pub fn exchange(&mut self, n: usize) -> Result<()> {
         let t = n as f64 * self.h;
-        let (plant, ctrl, w, ns) = (&self.plant, &self.ctrl, &self.wiring, self.n_sens);
-        let (y_p, y_c, y_s) = (&mut self.y_p, &mut self.y_c, &mut self.y_s);
         if let Some((r, ts)) = self.reference {
             let a = r.get((t / ts).round() as usize).copied().unwrap_or(0.0);
-            ctrl.set_real(&self.c_ref, &[a])?;
+            self.ctrl.set_real(&self.c_ref, &[a])?;
         }
-        match (self.kind, &self.spec) {
-            (MasterKind::GaussSeidel, None) => {
-                plant.get_real(&self.p_out, y_p)?;
-                ctrl.set_real(&self.c_in, &y_p[..ns])?;
-                ctrl.get_real(&self.c_out, y_c)?;
-                plant.set_real(&self.p_in, &y_c[..1])?;
+        let Some(sp) = &self.spec else {
+            self.plant_get()?;
+            if self.kind == MasterKind::GaussSeidel {
+                self.controller_set()?;
+                self.controller_get()?;
+            } else {
+                self.controller_get()?;
+                self.controller_set()?;
             }
-            (MasterKind::Jacobi, None) => {
-                plant.get_real(&self.p_out, y_p)?;
-                ctrl.get_real(&self.c_out, y_c)?;
-                ctrl.set_real(&self.c_in, &y_p[..ns])?;
-                plant.set_real(&self.p_in, &y_c[..1])?;
-            }
-            (MasterKind::GaussSeidel, Some(sp)) => {
-                plant.get_real(&self.p_out, y_p)?;
+            return self.plant_set();
+        };
+        let (plant, w) = (&self.plant, &self.wiring);
+        let (y_p, y_s) = (&mut self.y_p, &mut self.y_s);
+        plant.get_real(&self.p_out, y_p)?;
+        match self.kind {
+            MasterKind::GaussSeidel => {
                 gather(y_p, &w.early, &mut self.early);
                 sp.set_real(&w.early_vrs, &self.early)?;
                 sp.get_real(&w.s_out, y_s)?;
@@ -337,24 +442,21 @@ impl<'a> Stepper<'a> {
                 w.again.iter().zip(&self.again).for_each(|(&i, &y)| y_p[i] = y);
                 gather(y_p, &w.late, &mut self.late);
                 sp.set_real(&w.late_vrs, &self.late)?;
-                ctrl.set_real(&self.c_in, &y_p[..ns])?;
-                ctrl.get_real(&self.c_out, y_c)?;
-                plant.set_real(&self.p_in, &y_c[..1])?;
+                self.controller_set()?;
+                self.controller_get()?;
             }
-            (MasterKind::Jacobi, Some(sp)) => {
-                plant.get_real(&self.p_out, y_p)?;
-                ctrl.get_real(&self.c_out, y_c)?;
+            MasterKind::Jacobi => {
+                self.ctrl.get_real(&self.c_out, &mut self.y_c)?;
                 sp.get_real(&w.s_out, y_s)?;
                 gather(y_p, &w.early, &mut self.early);
                 gather(y_p, &w.late, &mut self.late);
                 sp.set_real(&w.early_vrs, &self.early)?;
                 sp.set_real(&w.late_vrs, &self.late)?;
                 plant.set_real(&w.force_vrs, y_s)?;
-                ctrl.set_real(&self.c_in, &y_p[..ns])?;
-                plant.set_real(&self.p_in, &y_c[..1])?;
+                self.controller_set()?;
             }
         }
-        Ok(())
+        self.plant_set()
     }
 
     /// Every FMU's doStep from t_n = n·h to t_{n+1} (plant, controller,
@@ -367,17 +469,6 @@ impl<'a> Stepper<'a> {
             sp.do_step(t, self.h).with_context(|| format!("specimen, step {n} of {of}"))?;
         }
         Ok(())
-    }
-
-    /// Terminates the instances and returns the warnings they logged.
-    pub fn finish(self) -> Result<Vec<String>> {
-        self.plant.terminate()?;
-        self.ctrl.terminate()?;
-        if let Some(sp) = &self.spec {
-            sp.terminate()?;
-        }
-        let spec = self.spec.iter().flat_map(|sp| sp.warnings());
-        Ok(self.plant.warnings().into_iter().chain(self.ctrl.warnings()).chain(spec).collect())
     }
 }
 

@@ -10,6 +10,7 @@
 
 pub mod variables;
 
+use fmi2_shell::model_description::read_fields;
 use fmi2_shell::{Log, Model, StepTime, Values};
 use serde::{Deserialize, Serialize};
 use table_physics::{BaseMotion, BoucWen, Building, ShearBuilding, Storey};
@@ -37,18 +38,14 @@ pub fn config(v: &Values) -> Result<Building, String> {
         STOREY_BOUC_WEN => true,
         other => return Err(format!("storey_model = {other} is not a known storey model")),
     };
-    let storeys = (0..n as u32)
-        .map(|k| Storey {
-            mass: v.r(MASS + k),
-            stiffness: v.r(STIFFNESS + k),
-            damping: v.r(DAMPING + k),
-            hysteresis: bouc_wen.then(|| BoucWen {
-                alpha: v.r(BOUC_WEN_ALPHA),
-                yield_displacement: v.r(YIELD_DRIFT + k),
-                beta: v.r(BOUC_WEN_BETA),
-                gamma: v.r(BOUC_WEN_GAMMA),
-                n: v.r(BOUC_WEN_N),
-            }),
+    let mut s = DEFAULTS;
+    read_fields(&ROWS, &mut s, |vr| v.r(vr));
+    let storeys = s.storeys[..n as usize]
+        .iter()
+        .zip(s.yield_drift)
+        .map(|(storey, yield_displacement)| Storey {
+            hysteresis: bouc_wen.then_some(BoucWen { yield_displacement, ..s.bouc_wen }),
+            ..*storey
         })
         .collect();
     Ok(Building { storeys })

@@ -85,3 +85,35 @@ fn bounds_refuse_only_what_the_physics_refuses() {
     }
     assert_eq!(checked, 16, "m_1, k_1, c_1, yield_drift_1 and the four bouc_wen_*, two bounds each");
 }
+
+/// Every Real parameter is read through its row (no value-reference
+/// arithmetic elsewhere): set each to its own value, every one lands in the
+/// storey (or the shared Bouc–Wen shape) its row names. Exact equality: the
+/// values are copied, not computed.
+#[test]
+fn every_real_parameter_lands_where_its_row_says() {
+    use fmi2_shell::model_description::{Causality, Kind};
+    let mut v = Values::from_start(&INFO);
+    v.integer[STOREYS as usize] = MAX_STOREYS as i32;
+    v.integer[STOREY_MODEL as usize] = STOREY_BOUC_WEN;
+    // Distinct, valid values: 1 + vr/1000 is in every parameter's bounds
+    // (positive, alpha in [0, 1] excepted, n >= 1).
+    let value = |vr: u32| if vr == BOUC_WEN_ALPHA { 0.25 } else { 1.0 + vr as f64 / 1000.0 };
+    for row in &ROWS {
+        if row.var.causality == Causality::Parameter && matches!(row.var.kind, Kind::Real { .. }) {
+            assert!(row.read.is_some(), "{} has no field", row.var.name);
+            v.real[row.var.vr as usize] = value(row.var.vr);
+        }
+    }
+    let b = fmu_specimen::config(&v).unwrap();
+    for (k, s) in b.storeys.iter().enumerate() {
+        let k = k as u32;
+        assert_eq!((s.mass, s.stiffness, s.damping), (value(MASS + k), value(STIFFNESS + k), value(DAMPING + k)));
+        let h = s.hysteresis.unwrap();
+        assert_eq!(h.yield_displacement, value(YIELD_DRIFT + k));
+        assert_eq!(
+            (h.alpha, h.beta, h.gamma, h.n),
+            (0.25, value(BOUC_WEN_BETA), value(BOUC_WEN_GAMMA), value(BOUC_WEN_N))
+        );
+    }
+}

@@ -53,13 +53,7 @@ fn run(spec: Specimen, kind: CompensatorKind, n_d: u32, mode: u8) -> (Vec<f64>, 
     let mut prev_v = 0.0;
     for (k, &a) in r.iter().enumerate() {
         let o = pl.outputs(0.0);
-        let u = Inputs {
-            acceleration_reference: a,
-            piston_displacement: o.piston_displacement,
-            table_acceleration: o.table_acceleration_sensor,
-            cylinder_pressure: o.cylinder_pressure,
-            specimen_force_measured: o.specimen_force_sensor,
-        };
+        let u = Inputs::from_plant(a, &o);
         acc.push(o.table_acceleration);
         let v = match mode {
             0 => c.step(&u, true).valve_command,

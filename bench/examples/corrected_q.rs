@@ -72,13 +72,7 @@ fn run(spec: Specimen, p: &ControllerParams, gain: f64, alpha: f64) -> Run {
     let mut previous = 0.0;
     for (k, &a) in r.iter().enumerate() {
         let o = plant.outputs(0.0);
-        let u = Inputs {
-            acceleration_reference: a,
-            piston_displacement: o.piston_displacement,
-            table_acceleration: o.table_acceleration_sensor,
-            cylinder_pressure: o.cylinder_pressure,
-            specimen_force_measured: o.specimen_force_sensor,
-        };
+        let u = Inputs::from_plant(a, &o);
         let s = observer.evaluate(u.cylinder_pressure, u.piston_displacement, u.table_acceleration, 0.0);
         observer.advance(&s);
         out.acc.push(o.table_acceleration);

@@ -40,6 +40,23 @@ pub struct Inputs {
     pub specimen_force_measured: f64,
 }
 
+#[cfg(feature = "plant")]
+impl Inputs {
+    /// The inputs at one sample from the plant model's outputs, wired as the
+    /// FMUs are connected: the piston displacement, the accelerometer's and
+    /// the load cell's readings (not the true values) and the pressure. For
+    /// closed loops without FMI (tests, benchmarks, design studies).
+    pub fn from_plant(acceleration_reference: f64, o: &table_physics::Outputs) -> Inputs {
+        Inputs {
+            acceleration_reference,
+            piston_displacement: o.piston_displacement,
+            table_acceleration: o.table_acceleration_sensor,
+            cylinder_pressure: o.cylinder_pressure,
+            specimen_force_measured: o.specimen_force_sensor,
+        }
+    }
+}
+
 /// Controller outputs at one sample.
 ///
 /// Always `valve_command = feedback_command + dob_command`.

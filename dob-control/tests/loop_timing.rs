@@ -54,13 +54,7 @@ fn run(kind: CompensatorKind, n_d: u32, delayed: bool, specimen: Specimen) -> Ve
     let mut previous = 0.0;
     for (k, &a) in r.iter().enumerate() {
         let o = plant.outputs(0.0);
-        let u = Inputs {
-            acceleration_reference: a,
-            piston_displacement: o.piston_displacement,
-            table_acceleration: o.table_acceleration_sensor,
-            cylinder_pressure: o.cylinder_pressure,
-            specimen_force_measured: o.specimen_force_sensor,
-        };
+        let u = Inputs::from_plant(a, &o);
         acc.push(o.table_acceleration);
         let v = c.step(&u, true).valve_command;
         let applied = if delayed { std::mem::replace(&mut previous, v) } else { v };

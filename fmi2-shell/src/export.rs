@@ -115,37 +115,22 @@ macro_rules! export_fmu {
                 }
             }
 
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules of fmi2EnterInitializationMode.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                // SAFETY: `c` is null or an instance from fmi2Instantiate, its only argument.
-                unsafe { api::simple::<M>(c, Call::EnterInitializationMode) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules of fmi2ExitInitializationMode.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                // SAFETY: `c` is null or an instance from fmi2Instantiate, its only argument.
-                unsafe { api::simple::<M>(c, Call::ExitInitializationMode) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules of fmi2Terminate.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                // SAFETY: `c` is null or an instance from fmi2Instantiate, its only argument.
-                unsafe { api::simple::<M>(c, Call::Terminate) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules of fmi2Reset.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                // SAFETY: `c` is null or an instance from fmi2Instantiate, its only argument.
-                unsafe { api::simple::<M>(c, Call::Reset) }
-            }
+            $crate::export_simple!(
+                "2.0",
+                fmi2EnterInitializationMode,
+                fmi2Component,
+                fmi2Status,
+                EnterInitializationMode
+            );
+            $crate::export_simple!(
+                "2.0",
+                fmi2ExitInitializationMode,
+                fmi2Component,
+                fmi2Status,
+                ExitInitializationMode
+            );
+            $crate::export_simple!("2.0", fmi2Terminate, fmi2Component, fmi2Status, Terminate);
+            $crate::export_simple!("2.0", fmi2Reset, fmi2Component, fmi2Status, Reset);
 
             $crate::export_get_set!(M, fmi2GetReal, fmi2SetReal, Real, fmi2Real);
             $crate::export_get_set!(M, fmi2GetInteger, fmi2SetInteger, Integer, fmi2Integer);
@@ -284,13 +269,7 @@ macro_rules! export_fmu {
                 }
             }
 
-            /// # Safety
-            /// The master follows the FMI 2.0 calling rules of fmi2CancelStep.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                // SAFETY: `c` is null or an instance from fmi2Instantiate, its only argument.
-                unsafe { api::simple::<M>(c, Call::CancelStep) }
-            }
+            $crate::export_simple!("2.0", fmi2CancelStep, fmi2Component, fmi2Status, CancelStep);
 
             /// # Safety
             /// The master follows the FMI 2.0 calling rules of fmi2GetStatus.
@@ -357,6 +336,23 @@ macro_rules! export_fmu {
                 unsafe { api::no_status::<M>(c, Call::GetStringStatus) }
             }
         };
+    };
+}
+
+/// An exported function whose only argument is the instance, forwarded to
+/// `api::simple` of the expanding shell (FMI `version`) with `Call::call`:
+/// for [`export_fmu!`] and the FMI 3.0 shell's `export_fmu3!`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! export_simple {
+    ($version:literal, $name:ident, $instance:ty, $status:ty, $call:ident) => {
+        /// # Safety
+        #[doc = concat!("The master follows the FMI ", $version, " calling rules of ", stringify!($name), ".")]
+        #[no_mangle]
+        pub unsafe extern "C" fn $name(c: $instance) -> $status {
+            // SAFETY: `c` is null or an instance of this FMU, its only argument.
+            unsafe { api::simple::<M>(c, Call::$call) }
+        }
     };
 }
 

@@ -158,29 +158,15 @@ macro_rules! export_fmu3 {
                 }
             }
 
-            /// # Safety
-            /// The master follows the FMI 3.0 calling rules of fmi3ExitInitializationMode.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3ExitInitializationMode(c: fmi3Instance) -> fmi3Status {
-                // SAFETY: `c` is null or an instance of this FMU, its only argument.
-                unsafe { api::simple::<M>(c, Call::ExitInitializationMode) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 3.0 calling rules of fmi3Terminate.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3Terminate(c: fmi3Instance) -> fmi3Status {
-                // SAFETY: `c` is null or an instance of this FMU, its only argument.
-                unsafe { api::simple::<M>(c, Call::Terminate) }
-            }
-
-            /// # Safety
-            /// The master follows the FMI 3.0 calling rules of fmi3Reset.
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi3Reset(c: fmi3Instance) -> fmi3Status {
-                // SAFETY: `c` is null or an instance of this FMU, its only argument.
-                unsafe { api::simple::<M>(c, Call::Reset) }
-            }
+            $crate::fmi2_shell::export_simple!(
+                "3.0",
+                fmi3ExitInitializationMode,
+                fmi3Instance,
+                fmi3Status,
+                ExitInitializationMode
+            );
+            $crate::fmi2_shell::export_simple!("3.0", fmi3Terminate, fmi3Instance, fmi3Status, Terminate);
+            $crate::fmi2_shell::export_simple!("3.0", fmi3Reset, fmi3Instance, fmi3Status, Reset);
 
             $crate::export_get_set3!(M, fmi3GetFloat64, get_float64, *mut fmi3Float64);
             $crate::export_get_set3!(M, fmi3SetFloat64, set_float64, *const fmi3Float64);

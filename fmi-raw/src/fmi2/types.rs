@@ -18,33 +18,15 @@ pub type fmi2Byte = c_char;
 pub const fmi2True: fmi2Boolean = 1;
 pub const fmi2False: fmi2Boolean = 0;
 
-/// `fmi2Status`. In C an enum, passed as an `int`; here that `int` itself, so an
-/// importer can read any value a faulty FMU returns (a Rust enum holding an
-/// undeclared value would be undefined behaviour). The declared values are the
-/// associated constants, which also serve as match patterns.
-#[repr(transparent)]
-#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub struct fmi2Status(pub c_int);
-
-impl fmi2Status {
-    pub const fmi2OK: fmi2Status = fmi2Status(0);
-    pub const fmi2Warning: fmi2Status = fmi2Status(1);
-    pub const fmi2Discard: fmi2Status = fmi2Status(2);
-    pub const fmi2Error: fmi2Status = fmi2Status(3);
-    pub const fmi2Fatal: fmi2Status = fmi2Status(4);
-    pub const fmi2Pending: fmi2Status = fmi2Status(5);
-
-    /// The C name of the status, or `"<not an fmi2Status>"`.
-    pub fn name(self) -> &'static str {
-        match self {
-            Self::fmi2OK => "fmi2OK",
-            Self::fmi2Warning => "fmi2Warning",
-            Self::fmi2Discard => "fmi2Discard",
-            Self::fmi2Error => "fmi2Error",
-            Self::fmi2Fatal => "fmi2Fatal",
-            Self::fmi2Pending => "fmi2Pending",
-            _ => "<not an fmi2Status>",
-        }
+c_status! {
+    /// `fmi2Status`, in C an enum passed as an `int` (see `c_status!`).
+    fmi2Status {
+        fmi2OK = 0,
+        fmi2Warning = 1,
+        fmi2Discard = 2,
+        fmi2Error = 3,
+        fmi2Fatal = 4,
+        fmi2Pending = 5,
     }
 }
 
@@ -54,13 +36,6 @@ impl std::fmt::Debug for fmi2Status {
             "<not an fmi2Status>" => write!(f, "fmi2Status({})", self.0),
             name => f.write_str(name),
         }
-    }
-}
-
-/// The C value, as C would print it (`3` for fmi2Error).
-impl std::fmt::Display for fmi2Status {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}", self.0)
     }
 }
 

@@ -26,17 +26,16 @@ pub type fmi3Byte = u8;
 pub type fmi3Binary = *const fmi3Byte;
 pub type fmi3Clock = bool;
 
-/// `fmi3Status`, as the `int` C passes (see `fmi2Status` for why not a Rust enum).
-#[repr(transparent)]
-#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Debug)]
-pub struct fmi3Status(pub c_int);
-
-impl fmi3Status {
-    pub const fmi3OK: fmi3Status = fmi3Status(0);
-    pub const fmi3Warning: fmi3Status = fmi3Status(1);
-    pub const fmi3Discard: fmi3Status = fmi3Status(2);
-    pub const fmi3Error: fmi3Status = fmi3Status(3);
-    pub const fmi3Fatal: fmi3Status = fmi3Status(4);
+c_status! {
+    /// `fmi3Status`, as the `int` C passes (see `c_status!`).
+    #[derive(Debug)]
+    fmi3Status {
+        fmi3OK = 0,
+        fmi3Warning = 1,
+        fmi3Discard = 2,
+        fmi3Error = 3,
+        fmi3Fatal = 4,
+    }
 }
 
 pub type fmi3DependencyKind = c_int;

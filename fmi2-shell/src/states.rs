@@ -87,16 +87,7 @@ const fn mask(states: &[State]) -> u16 {
     m
 }
 
-const ANY_BUT_FATAL: u16 = mask(&[
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    StepInProgress,
-    StepFailed,
-    StepCanceled,
-    Terminated,
-    Error,
-]);
+const ANY_BUT_FATAL: u16 = mask(&State::ALL) & !Fatal.bit();
 /// FreeInstance, Reset and the FMU-state functions (not while a step is in progress).
 const RESETTABLE: u16 =
     mask(&[Instantiated, InitializationMode, StepComplete, StepFailed, StepCanceled, Terminated, Error]);

@@ -10,7 +10,7 @@
 //! The state table is written below from the standard's text, not from the shell.
 
 use conformance::*;
-use fmi_rs::model_description::fmi2::{Causality, Initial, Variability, VariableType};
+use fmi_rs::model_description::fmi2::{Causality, Initial, ScalarVariable, Variability, VariableType};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Cases run by the test on this thread (each test runs on its own thread),
@@ -43,6 +43,17 @@ fn report(test: &str, before: usize) {
     let n = CASES.load(Ordering::Relaxed) - before;
     let total = TOTAL.fetch_add(n, Ordering::Relaxed) + n;
     println!("misuse: {test}: {n} cases (all tests so far: {total})");
+}
+
+/// Runs `check` on every variable of every FMU, and reports the cases it made as `test`'s.
+fn for_every_variable(test: &str, mut check: impl FnMut(&'static Fmu, &'static ScalarVariable)) {
+    let before = CASES.load(Ordering::Relaxed);
+    for fmu in Fmu::all() {
+        for v in fmu.variables() {
+            check(fmu, v);
+        }
+    }
+    report(test, before);
 }
 
 /// Steps taken by the recovery check after each error.
@@ -550,30 +561,26 @@ fn value_references_that_do_not_exist() {
 /// Every variable through the get and set of every other type.
 #[test]
 fn wrong_type_get_and_set() {
-    let before = CASES.load(Ordering::Relaxed);
-    for fmu in Fmu::all() {
-        for v in fmu.variables() {
-            let own = ty_of(&v.variableType);
-            for ty in TYPES {
-                if std::mem::discriminant(&ty) == std::mem::discriminant(&own) {
-                    continue;
-                }
-                for set in [false, true] {
-                    let mut i = reach(fmu, St::InitializationMode, "type");
-                    let n = i.message_count();
-                    let (s, call) = if set {
-                        (set_one(&i, ty, v.valueReference), set_name(ty))
-                    } else {
-                        (get_one(&i, ty, v.valueReference), get_name(ty))
-                    };
-                    let what = format!("{}: {call} on {} ({:?})", fmu.model_identifier, v.name, own);
-                    assert_error(&i, s, n, &what, &[call, &v.name, "is of type"]);
-                    assert_recovers(&mut i, &what);
-                }
+    for_every_variable("wrong_type_get_and_set", |fmu, v| {
+        let own = ty_of(&v.variableType);
+        for ty in TYPES {
+            if std::mem::discriminant(&ty) == std::mem::discriminant(&own) {
+                continue;
+            }
+            for set in [false, true] {
+                let mut i = reach(fmu, St::InitializationMode, "type");
+                let n = i.message_count();
+                let (s, call) = if set {
+                    (set_one(&i, ty, v.valueReference), set_name(ty))
+                } else {
+                    (get_one(&i, ty, v.valueReference), get_name(ty))
+                };
+                let what = format!("{}: {call} on {} ({:?})", fmu.model_identifier, v.name, own);
+                assert_error(&i, s, n, &what, &[call, &v.name, "is of type"]);
+                assert_recovers(&mut i, &what);
             }
         }
-    }
-    report("wrong_type_get_and_set", before);
+    });
 }
 
 /// FMI 2.0.4 §2.2.7 (and the fmi2SetXXX rows of §4.2.4): outputs and calculated
@@ -583,67 +590,63 @@ fn wrong_type_get_and_set() {
 /// state).
 #[test]
 fn setting_what_cannot_be_set() {
-    let before = CASES.load(Ordering::Relaxed);
-    for fmu in Fmu::all() {
-        for v in fmu.variables() {
-            let ty = ty_of(&v.variableType);
-            let vr = v.valueReference;
-            let cases: Vec<(St, &str)> = match (v.causality, v.variability) {
-                (Causality::Output, _) => vec![
-                    (St::Instantiated, "an output"),
-                    (St::InitializationMode, "an output"),
-                    (St::StepComplete, "an output"),
-                ],
-                (Causality::CalculatedParameter, _) => {
-                    vec![
-                        (St::Instantiated, "calculated"),
-                        (St::InitializationMode, "calculated"),
-                        (St::StepComplete, "calculated"),
-                    ]
-                }
-                (Causality::Parameter, Variability::Fixed) => vec![(St::StepComplete, "fixed parameter")],
-                (Causality::Parameter, Variability::Tunable) | (Causality::Input, _) => {
-                    // Legal after initialization: check it is accepted.
-                    let mut i = reach(fmu, St::StepComplete, "settable");
-                    let s = match ty {
-                        Ty::Boolean => i.set_booleans(&[vr], &[0]),
-                        Ty::Real => i.set_real(vr, 0.0),
-                        _ => set_one(&i, ty, vr),
-                    };
-                    assert_eq!(s, OK, "{}: {} after initialization: {}", fmu.model_identifier, v.name, i.last());
-                    i.drive(1);
-                    case();
-                    vec![]
-                }
-                _ => vec![],
-            };
-            for (st, why) in cases {
-                let mut i = reach(fmu, st, "causality");
-                let n = i.message_count();
-                let s = set_one(&i, ty, vr);
-                let what = format!(
-                    "{}: {} on {} ({:?}, {:?}) in {st:?}",
-                    fmu.model_identifier,
-                    set_name(ty),
-                    v.name,
-                    v.causality,
-                    v.variability
-                );
-                assert_error(&i, s, n, &what, &[set_name(ty), &v.name, why]);
-                if st != St::Instantiated && !matches!(ty, Ty::String) {
-                    // Unchanged: read back in the error state. (Before initialization
-                    // the value cannot be read at all.)
-                    if let Ty::Real = ty {
-                        let (s, x) = i.get_real(vr);
-                        assert_eq!(s, OK);
-                        assert_ne!(x, REFUSED, "{what}: the refused value was stored");
-                    }
-                }
-                assert_recovers(&mut i, &what);
+    for_every_variable("setting_what_cannot_be_set", |fmu, v| {
+        let ty = ty_of(&v.variableType);
+        let vr = v.valueReference;
+        let cases: Vec<(St, &str)> = match (v.causality, v.variability) {
+            (Causality::Output, _) => vec![
+                (St::Instantiated, "an output"),
+                (St::InitializationMode, "an output"),
+                (St::StepComplete, "an output"),
+            ],
+            (Causality::CalculatedParameter, _) => {
+                vec![
+                    (St::Instantiated, "calculated"),
+                    (St::InitializationMode, "calculated"),
+                    (St::StepComplete, "calculated"),
+                ]
             }
+            (Causality::Parameter, Variability::Fixed) => vec![(St::StepComplete, "fixed parameter")],
+            (Causality::Parameter, Variability::Tunable) | (Causality::Input, _) => {
+                // Legal after initialization: check it is accepted.
+                let mut i = reach(fmu, St::StepComplete, "settable");
+                let s = match ty {
+                    Ty::Boolean => i.set_booleans(&[vr], &[0]),
+                    Ty::Real => i.set_real(vr, 0.0),
+                    _ => set_one(&i, ty, vr),
+                };
+                assert_eq!(s, OK, "{}: {} after initialization: {}", fmu.model_identifier, v.name, i.last());
+                i.drive(1);
+                case();
+                vec![]
+            }
+            _ => vec![],
+        };
+        for (st, why) in cases {
+            let mut i = reach(fmu, st, "causality");
+            let n = i.message_count();
+            let s = set_one(&i, ty, vr);
+            let what = format!(
+                "{}: {} on {} ({:?}, {:?}) in {st:?}",
+                fmu.model_identifier,
+                set_name(ty),
+                v.name,
+                v.causality,
+                v.variability
+            );
+            assert_error(&i, s, n, &what, &[set_name(ty), &v.name, why]);
+            if st != St::Instantiated && !matches!(ty, Ty::String) {
+                // Unchanged: read back in the error state. (Before initialization
+                // the value cannot be read at all.)
+                if let Ty::Real = ty {
+                    let (s, x) = i.get_real(vr);
+                    assert_eq!(s, OK);
+                    assert_ne!(x, REFUSED, "{what}: the refused value was stored");
+                }
+            }
+            assert_recovers(&mut i, &what);
         }
-    }
-    report("setting_what_cannot_be_set", before);
+    });
 }
 
 /// NULL arrays with nvr > 0 are refused with a message; with nvr = 0 they are
@@ -755,99 +758,88 @@ fn null_arrays() {
 /// value; the old value stays.
 #[test]
 fn non_finite_reals_are_refused() {
-    let before = CASES.load(Ordering::Relaxed);
-    for fmu in Fmu::all() {
-        for v in fmu.variables().filter(|v| is_real(v)) {
-            let states: &[St] = match (v.causality, v.variability) {
-                (Causality::Input, _) | (Causality::Parameter, Variability::Tunable) => {
-                    &[St::Instantiated, St::InitializationMode, St::StepComplete]
-                }
-                (Causality::Parameter, _) => &[St::Instantiated, St::InitializationMode],
-                _ => &[],
-            };
-            for &st in states {
-                for (x, shown) in
-                    [(f64::NAN, "NaN"), (f64::INFINITY, "inf"), (f64::NEG_INFINITY, "-inf"), (-f64::NAN, "NaN")]
-                {
-                    let mut i = reach(fmu, st, "nan");
-                    let old = (st != St::Instantiated).then(|| i.get_real(v.valueReference).1);
-                    let n = i.message_count();
-                    let s = i.set_real(v.valueReference, x);
-                    let what = format!("{}: fmi2SetReal {} = {x} in {st:?}", fmu.model_identifier, v.name);
-                    assert_error(&i, s, n, &what, &["fmi2SetReal", &v.name, shown, "finite"]);
-                    let (s, now) = i.get_real(v.valueReference);
-                    assert_eq!(s, OK);
-                    match old {
-                        Some(old) => assert_eq!(now.to_bits(), old.to_bits(), "{what}: the value changed"),
-                        None => {
-                            let start = fmu.start_real(&v.name);
-                            assert_eq!(now.to_bits(), start.to_bits(), "{what}: the start value changed");
-                        }
+    for_every_variable("non_finite_reals_are_refused", |fmu, v| {
+        if !is_real(v) {
+            return;
+        }
+        let states: &[St] = match (v.causality, v.variability) {
+            (Causality::Input, _) | (Causality::Parameter, Variability::Tunable) => {
+                &[St::Instantiated, St::InitializationMode, St::StepComplete]
+            }
+            (Causality::Parameter, _) => &[St::Instantiated, St::InitializationMode],
+            _ => &[],
+        };
+        for &st in states {
+            for (x, shown) in
+                [(f64::NAN, "NaN"), (f64::INFINITY, "inf"), (f64::NEG_INFINITY, "-inf"), (-f64::NAN, "NaN")]
+            {
+                let mut i = reach(fmu, st, "nan");
+                let old = (st != St::Instantiated).then(|| i.get_real(v.valueReference).1);
+                let n = i.message_count();
+                let s = i.set_real(v.valueReference, x);
+                let what = format!("{}: fmi2SetReal {} = {x} in {st:?}", fmu.model_identifier, v.name);
+                assert_error(&i, s, n, &what, &["fmi2SetReal", &v.name, shown, "finite"]);
+                let (s, now) = i.get_real(v.valueReference);
+                assert_eq!(s, OK);
+                match old {
+                    Some(old) => assert_eq!(now.to_bits(), old.to_bits(), "{what}: the value changed"),
+                    None => {
+                        let start = fmu.start_real(&v.name);
+                        assert_eq!(now.to_bits(), start.to_bits(), "{what}: the start value changed");
                     }
-                    assert_recovers(&mut i, &what);
                 }
+                assert_recovers(&mut i, &what);
             }
         }
-    }
-    report("non_finite_reals_are_refused", before);
+    });
 }
 
 /// Enumeration values that are not items (below, above, in a gap, extremes).
 #[test]
 fn enumeration_values_out_of_range() {
-    let before = CASES.load(Ordering::Relaxed);
-    for fmu in Fmu::all() {
-        for v in fmu.variables() {
-            let VariableType::Enumeration { declaredType, .. } = &v.variableType else { continue };
-            let items = fmu.enumeration_items(declaredType);
-            let values: Vec<i32> = items.iter().map(|(x, _)| *x).collect();
-            let (lo, hi) = (*values.iter().min().unwrap(), *values.iter().max().unwrap());
-            let mut bad: Vec<i32> = vec![lo - 1, hi + 1, 0, -1, i32::MIN, i32::MAX];
-            bad.extend((lo..hi).filter(|x| !values.contains(x))); // the gaps
-            bad.retain(|x| !values.contains(x));
-            bad.sort_unstable();
-            bad.dedup();
-            for x in bad {
-                for st in [St::Instantiated, St::InitializationMode] {
-                    let mut i = reach(fmu, st, "enum");
-                    let n = i.message_count();
-                    let s = i.set_integer(v.valueReference, x);
-                    let xs = x.to_string();
-                    let what = format!("{}: {} = {x} in {st:?}", fmu.model_identifier, v.name);
-                    assert_error(&i, s, n, &what, &["fmi2SetInteger", &v.name, &xs, "not an item"]);
-                    let (s, now) = i.get_integers(&[v.valueReference]);
-                    assert_eq!(s, OK);
-                    assert!(values.contains(&now[0]), "{what}: the refused value was stored ({})", now[0]);
-                    assert_recovers(&mut i, &what);
-                }
-            }
-            // Every item is accepted and initializes (or is refused with a message).
-            for (x, item) in &items {
-                let mut i = reach(fmu, St::InitializationMode, "enum-ok");
-                assert_eq!(
-                    i.set_integer(v.valueReference, *x),
-                    OK,
-                    "{}: {} = {x} ({item})",
-                    fmu.model_identifier,
-                    v.name
-                );
-                let s = i.exit_initialization_mode();
-                assert!(
-                    s == OK || s == ERROR,
-                    "{}: exit with {} = {item}: {}",
-                    fmu.model_identifier,
-                    v.name,
-                    status_name(s)
-                );
-                if s == OK {
-                    i.time = 0.0;
-                    i.drive(3);
-                }
-                case();
+    for_every_variable("enumeration_values_out_of_range", |fmu, v| {
+        let VariableType::Enumeration { declaredType, .. } = &v.variableType else { return };
+        let items = fmu.enumeration_items(declaredType);
+        let values: Vec<i32> = items.iter().map(|(x, _)| *x).collect();
+        let (lo, hi) = (*values.iter().min().unwrap(), *values.iter().max().unwrap());
+        let mut bad: Vec<i32> = vec![lo - 1, hi + 1, 0, -1, i32::MIN, i32::MAX];
+        bad.extend((lo..hi).filter(|x| !values.contains(x))); // the gaps
+        bad.retain(|x| !values.contains(x));
+        bad.sort_unstable();
+        bad.dedup();
+        for x in bad {
+            for st in [St::Instantiated, St::InitializationMode] {
+                let mut i = reach(fmu, st, "enum");
+                let n = i.message_count();
+                let s = i.set_integer(v.valueReference, x);
+                let xs = x.to_string();
+                let what = format!("{}: {} = {x} in {st:?}", fmu.model_identifier, v.name);
+                assert_error(&i, s, n, &what, &["fmi2SetInteger", &v.name, &xs, "not an item"]);
+                let (s, now) = i.get_integers(&[v.valueReference]);
+                assert_eq!(s, OK);
+                assert!(values.contains(&now[0]), "{what}: the refused value was stored ({})", now[0]);
+                assert_recovers(&mut i, &what);
             }
         }
-    }
-    report("enumeration_values_out_of_range", before);
+        // Every item is accepted and initializes (or is refused with a message).
+        for (x, item) in &items {
+            let mut i = reach(fmu, St::InitializationMode, "enum-ok");
+            assert_eq!(i.set_integer(v.valueReference, *x), OK, "{}: {} = {x} ({item})", fmu.model_identifier, v.name);
+            let s = i.exit_initialization_mode();
+            assert!(
+                s == OK || s == ERROR,
+                "{}: exit with {} = {item}: {}",
+                fmu.model_identifier,
+                v.name,
+                status_name(s)
+            );
+            if s == OK {
+                i.time = 0.0;
+                i.drive(3);
+            }
+            case();
+        }
+    });
 }
 
 /// Negative and huge integers: refused below the minimum with a message; where
@@ -855,47 +847,43 @@ fn enumeration_values_out_of_range() {
 /// fmi2ExitInitializationMode with a message — never fmi2Fatal.
 #[test]
 fn negative_and_huge_integers() {
-    let before = CASES.load(Ordering::Relaxed);
-    for fmu in Fmu::all() {
-        for v in fmu.variables() {
-            let VariableType::Integer { min, max, .. } = &v.variableType else { continue };
-            let min: Option<i32> = min.as_ref().map(|m| m.parse().unwrap());
-            let max: Option<i32> = max.as_ref().map(|m| m.parse().unwrap());
-            for x in [-1, i32::MIN, i32::MIN + 1, 0, 1, i32::MAX, i32::MAX - 1] {
-                let mut i = reach(fmu, St::InitializationMode, "int");
+    for_every_variable("negative_and_huge_integers", |fmu, v| {
+        let VariableType::Integer { min, max, .. } = &v.variableType else { return };
+        let min: Option<i32> = min.as_ref().map(|m| m.parse().unwrap());
+        let max: Option<i32> = max.as_ref().map(|m| m.parse().unwrap());
+        for x in [-1, i32::MIN, i32::MIN + 1, 0, 1, i32::MAX, i32::MAX - 1] {
+            let mut i = reach(fmu, St::InitializationMode, "int");
+            let n = i.message_count();
+            let s = i.set_integer(v.valueReference, x);
+            let what = format!("{}: {} = {x}", fmu.model_identifier, v.name);
+            let below = min.is_some_and(|m| x < m);
+            let above = max.is_some_and(|m| x > m);
+            if below || above {
+                let xs = x.to_string();
+                assert_error(
+                    &i,
+                    s,
+                    n,
+                    &what,
+                    &["fmi2SetInteger", &v.name, &xs, if below { "minimum" } else { "maximum" }],
+                );
+                assert_recovers(&mut i, &what);
+            } else {
+                assert_eq!(s, OK, "{what}: {}", i.last());
                 let n = i.message_count();
-                let s = i.set_integer(v.valueReference, x);
-                let what = format!("{}: {} = {x}", fmu.model_identifier, v.name);
-                let below = min.is_some_and(|m| x < m);
-                let above = max.is_some_and(|m| x > m);
-                if below || above {
-                    let xs = x.to_string();
-                    assert_error(
-                        &i,
-                        s,
-                        n,
-                        &what,
-                        &["fmi2SetInteger", &v.name, &xs, if below { "minimum" } else { "maximum" }],
-                    );
+                let s = i.exit_initialization_mode();
+                if s == ERROR {
+                    assert_error(&i, s, n, &what, &["fmi2ExitInitializationMode", &v.name]);
                     assert_recovers(&mut i, &what);
                 } else {
-                    assert_eq!(s, OK, "{what}: {}", i.last());
-                    let n = i.message_count();
-                    let s = i.exit_initialization_mode();
-                    if s == ERROR {
-                        assert_error(&i, s, n, &what, &["fmi2ExitInitializationMode", &v.name]);
-                        assert_recovers(&mut i, &what);
-                    } else {
-                        assert_eq!(s, OK, "{what}: {}", status_name(s));
-                        i.time = 0.0;
-                        i.drive(3);
-                        case();
-                    }
+                    assert_eq!(s, OK, "{what}: {}", status_name(s));
+                    i.time = 0.0;
+                    i.drive(3);
+                    case();
                 }
             }
         }
-    }
-    report("negative_and_huge_integers", before);
+    });
 }
 
 /// Extreme finite values for every Real parameter (0, negative, tiny, huge):

@@ -13,6 +13,7 @@ from fmpy.fmi2 import fmi2Error
 from fmpy.validation import validate_fmu
 
 import spectra
+from contract import check_interface, enum_items
 from cosim import H, Slave, run_controller_alone
 
 TS = 2e-4
@@ -324,8 +325,6 @@ def test_interface_contract(controller_fmu):
     # docs/interface.md (names, units, causalities, enumeration items) and
     # section 3 (direct feedthrough declared in the ModelStructure).
     md = read_model_description(str(controller_fmu))
-    assert md.fmiVersion == "2.0" and md.coSimulation.modelIdentifier == "DobController"
-    v = {x.name: x for x in md.modelVariables}
     expect = {
         "acceleration_reference": ("input", "m/s2"), "piston_displacement": ("input", "m"),
         "table_acceleration": ("input", "m/s2"), "cylinder_pressure": ("input", "Pa"),
@@ -333,19 +332,13 @@ def test_interface_contract(controller_fmu):
         "disturbance_estimate": ("output", "N"), "dob_command": ("output", "V"),
         "acceleration_reference_used": ("output", "m/s2"),
     }
-    for name, (causality, unit) in expect.items():
-        assert name in v, name
-        assert (v[name].causality, v[name].unit) == (causality, unit), name
-    for name in ["K_ad", "K_ta", "K_pr", "F_p", "F_tv", "F_ta", "F_pr", "tau_int", "K1", "K2", "C", "B",
-                 "A_I", "V_I", "Ts", "omega_l", "omega_a", "omega_b", "reference_seed", "reference_rms",
-                 "reference_duration", "reference_f_low", "reference_f1", "reference_f2", "reference_f_high",
-                 "reference_ramp"]:
-        assert v[name].causality == "parameter", name
+    parameters = ["K_ad", "K_ta", "K_pr", "F_p", "F_tv", "F_ta", "F_pr", "tau_int", "K1", "K2", "C", "B",
+                  "A_I", "V_I", "Ts", "omega_l", "omega_a", "omega_b", "reference_seed", "reference_rms",
+                  "reference_duration", "reference_f_low", "reference_f1", "reference_f2", "reference_f_high",
+                  "reference_ramp"]
+    v = check_interface(md, "DobController", expect, parameters)
     assert v["dob_enabled"].type == "Boolean" and v["dob_enabled"].variability == "tunable"
-    rs = v["reference_source"]
-    items = {i.name: int(i.value) for t in md.typeDefinitions if t.name == rs.declaredType.name for i in t.items}
-    assert items == {"external": 1, "builtin": 2}
-    assert all(x.description for x in md.modelVariables), "every variable carries a description"
+    assert enum_items(md, v["reference_source"]) == {"external": 1, "builtin": 2}
     deps = {o.variable.name: {d.name for d in (o.dependencies or [])} for o in md.outputs}
     for out in ("valve_command", "disturbance_estimate", "dob_command"):
         assert {"piston_displacement", "table_acceleration", "cylinder_pressure"} <= deps[out], out

@@ -10,6 +10,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2Error
 from fmpy.validation import validate_fmu
 
+from contract import check_interface, enum_items
 from cosim import Slave, run_open_loop
 
 # Table 1 (docs/paper-reading.md#k_b for the K_b readings).
@@ -200,28 +201,14 @@ def _initialized_plant(plant_fmu):
     return plant
 
 
-@pytest.mark.parametrize("name,bad", [("valve_command", math.nan), ("valve_command", math.inf),
-                                      ("valve_command", -math.inf), ("specimen_force_external", math.nan)])
-def test_non_finite_input_refused(plant_fmu, name, bad):
-    # fmi2SetReal must refuse it (fmi2Error -> fmpy raises FMICallException),
-    # and the message sent to the logger callback must name the variable.
+def _assert_set_refused(plant_fmu, name, set_value):
+    # On an initialized plant, `set_value(plant, vr)` must be refused
+    # (fmi2Error -> fmpy raises FMICallException), and the message sent to the
+    # logger callback must name the variable.
     plant = _initialized_plant(plant_fmu)
     try:
         with pytest.raises(FMICallException) as e:
-            plant.fmu.setReal([plant.vr(name)], [bad])
-        assert e.value.status == fmi2Error
-        log = plant.log.text(min_status=fmi2Error)
-        assert name in log, f"error message does not name the variable: {log!r}"
-    finally:
-        plant.free()
-
-
-@pytest.mark.parametrize("name,value", [("K_b", 2.0e6), ("M_t", 3000.0), ("C_af", 1.0)])
-def test_fixed_parameter_after_initialization_refused(plant_fmu, name, value):
-    plant = _initialized_plant(plant_fmu)
-    try:
-        with pytest.raises(FMICallException) as e:
-            plant.fmu.setReal([plant.vr(name)], [value])
+            set_value(plant, plant.vr(name))
         assert e.value.status == fmi2Error
         log = plant.log.text(min_status=fmi2Error)
         assert name in log, f"error message does not name {name}: {log!r}"
@@ -229,22 +216,27 @@ def test_fixed_parameter_after_initialization_refused(plant_fmu, name, value):
         plant.free()
 
 
+@pytest.mark.parametrize("name,bad", [("valve_command", math.nan), ("valve_command", math.inf),
+                                      ("valve_command", -math.inf), ("specimen_force_external", math.nan)])
+def test_non_finite_input_refused(plant_fmu, name, bad):
+    _assert_set_refused(plant_fmu, name, lambda plant, vr: plant.fmu.setReal([vr], [bad]))
+
+
+@pytest.mark.parametrize("name,value", [("K_b", 2.0e6), ("M_t", 3000.0), ("C_af", 1.0)])
+def test_fixed_parameter_after_initialization_refused(plant_fmu, name, value):
+    _assert_set_refused(plant_fmu, name, lambda plant, vr: plant.fmu.setReal([vr], [value]))
+
+
 def test_fixed_enumeration_after_initialization_refused(plant_fmu):
-    plant = _initialized_plant(plant_fmu)
-    try:
-        with pytest.raises(FMICallException) as e:
-            plant.fmu.setInteger([plant.vr("specimen_model")], [plant.enum_value("specimen_model", "linear")])
-        assert e.value.status == fmi2Error
-        assert "specimen_model" in plant.log.text(min_status=fmi2Error)
-    finally:
-        plant.free()
+    def set_linear(plant, vr):
+        plant.fmu.setInteger([vr], [plant.enum_value("specimen_model", "linear")])
+
+    _assert_set_refused(plant_fmu, "specimen_model", set_linear)
 
 
 def test_interface_contract(plant_fmu):
     # docs/interface.md: names, units, causalities and enumeration items are fixed.
     md = read_model_description(str(plant_fmu))
-    assert md.fmiVersion == "2.0" and md.coSimulation.modelIdentifier == "ShakingTable"
-    v = {x.name: x for x in md.modelVariables}
     expect = {
         "valve_command": ("input", "V"), "specimen_force_external": ("input", "N"),
         "table_displacement": ("output", "m"), "table_velocity": ("output", "m/s"),
@@ -253,17 +245,13 @@ def test_interface_contract(plant_fmu):
         "cylinder_pressure": ("output", "Pa"), "specimen_force": ("output", "N"),
         "specimen_displacement": ("output", "m"), "valve_flow": ("output", "m3/s"),
     }
-    for name, (causality, unit) in expect.items():
-        assert name in v, name
-        assert (v[name].causality, v[name].unit) == (causality, unit), name
-    for name in list(TABLE1) + ["M_b", "K_b", "C_b", "degrading_t_start", "degrading_t_end", "K_b_end"]:
-        assert v[name].causality == "parameter", name
+    parameters = list(TABLE1) + ["M_b", "K_b", "C_b", "degrading_t_start", "degrading_t_end", "K_b_end"]
+    v = check_interface(md, "ShakingTable", expect, parameters)
     sm = v["specimen_model"]
     assert sm.type == "Enumeration" and sm.causality == "parameter"
-    items = {i.name: int(i.value) for t in md.typeDefinitions if t.name == sm.declaredType.name for i in t.items}
+    items = enum_items(md, sm)
     for name, value in {"none": 1, "linear": 2, "degrading": 3, "external": 5}.items():
         assert items.get(name) == value, (name, items)
-    assert all(x.description for x in md.modelVariables), "every variable carries a description"
     # The Gauss-Seidel master is delay- and loop-free only because the sensor
     # outputs do not depend on valve_command (no direct feedthrough).
     deps = {o.variable.name: [d.name for d in (o.dependencies or [])] for o in md.outputs}

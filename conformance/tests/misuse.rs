@@ -45,6 +45,24 @@ fn report(test: &str, before: usize) {
     println!("misuse: {test}: {n} cases (all tests so far: {total})");
 }
 
+/// `p`, or NULL when not `ok`: an input array of a get/set call.
+fn inp<T>(ok: bool, p: *const T) -> *const T {
+    if ok {
+        p
+    } else {
+        std::ptr::null()
+    }
+}
+
+/// `p`, or NULL when not `ok`: an output array of a get call.
+fn out<T>(ok: bool, p: *mut T) -> *mut T {
+    if ok {
+        p
+    } else {
+        std::ptr::null_mut()
+    }
+}
+
 /// Runs `check` on every variable of every FMU, and reports the cases it made as `test`'s.
 fn for_every_variable(test: &str, mut check: impl FnMut(&'static Fmu, &'static ScalarVariable)) {
     let before = CASES.load(Ordering::Relaxed);
@@ -684,50 +702,19 @@ fn null_arrays() {
                 let mut vals_r = [0.0f64; 2];
                 let mut vals_i = [0i32; 2];
                 let mut vals_s = [std::ptr::null::<std::ffi::c_char>(); 2];
+                let vr = |vrs: &[u32; 2]| if vr_ok { vrs.as_ptr() } else { null_u };
                 // SAFETY: each non-null pointer points to 2 elements and nvr <= 2.
                 unsafe {
                     match call {
-                        "fmi2GetReal" => i.get_real_raw(
-                            if vr_ok { vrs2r.as_ptr() } else { null_u },
-                            nvr,
-                            if val_ok { vals_r.as_mut_ptr() } else { std::ptr::null_mut() },
-                        ),
-                        "fmi2SetReal" => i.set_real_raw(
-                            if vr_ok { vrs2in.as_ptr() } else { null_u },
-                            nvr,
-                            if val_ok { vals_r.as_ptr() } else { std::ptr::null() },
-                        ),
-                        "fmi2GetInteger" => i.get_integer_raw(
-                            if vr_ok { vrs2i.as_ptr() } else { null_u },
-                            nvr,
-                            if val_ok { vals_i.as_mut_ptr() } else { std::ptr::null_mut() },
-                        ),
+                        "fmi2GetReal" => i.get_real_raw(vr(&vrs2r), nvr, out(val_ok, vals_r.as_mut_ptr())),
+                        "fmi2SetReal" => i.set_real_raw(vr(&vrs2in), nvr, inp(val_ok, vals_r.as_ptr())),
+                        "fmi2GetInteger" => i.get_integer_raw(vr(&vrs2i), nvr, out(val_ok, vals_i.as_mut_ptr())),
                         // Enumerations are fixed parameters: set them in initialization mode.
-                        "fmi2SetInteger" => i.set_integer_raw(
-                            if vr_ok { vrs2i.as_ptr() } else { null_u },
-                            nvr,
-                            if val_ok { [1i32, 1].as_ptr() } else { std::ptr::null() },
-                        ),
-                        "fmi2GetBoolean" => i.get_boolean_raw(
-                            if vr_ok { vrs2i.as_ptr() } else { null_u },
-                            nvr,
-                            if val_ok { vals_i.as_mut_ptr() } else { std::ptr::null_mut() },
-                        ),
-                        "fmi2SetBoolean" => i.set_boolean_raw(
-                            if vr_ok { vrs2i.as_ptr() } else { null_u },
-                            nvr,
-                            if val_ok { vals_i.as_ptr() } else { std::ptr::null() },
-                        ),
-                        "fmi2GetString" => i.get_string_raw(
-                            if vr_ok { vrs2i.as_ptr() } else { null_u },
-                            nvr,
-                            if val_ok { vals_s.as_mut_ptr() } else { std::ptr::null_mut() },
-                        ),
-                        "fmi2SetString" => i.set_string_raw(
-                            if vr_ok { vrs2i.as_ptr() } else { null_u },
-                            nvr,
-                            if val_ok { vals_s_in.as_ptr() } else { std::ptr::null() },
-                        ),
+                        "fmi2SetInteger" => i.set_integer_raw(vr(&vrs2i), nvr, inp(val_ok, [1i32, 1].as_ptr())),
+                        "fmi2GetBoolean" => i.get_boolean_raw(vr(&vrs2i), nvr, out(val_ok, vals_i.as_mut_ptr())),
+                        "fmi2SetBoolean" => i.set_boolean_raw(vr(&vrs2i), nvr, inp(val_ok, vals_i.as_ptr())),
+                        "fmi2GetString" => i.get_string_raw(vr(&vrs2i), nvr, out(val_ok, vals_s.as_mut_ptr())),
+                        "fmi2SetString" => i.set_string_raw(vr(&vrs2i), nvr, inp(val_ok, vals_s_in.as_ptr())),
                         _ => unreachable!(),
                     }
                 }

@@ -32,6 +32,8 @@
 //! - [`compensator`]: the force compensators `dob_corrected` and `load_cell`
 //!   (V_c = Q·F·D, the force-to-command path F and binomial low-pass Q).
 //! - [`controller`]: [`Controller`] with `output` (pure) / `advance`.
+//!   With the feature `plant`, `Inputs::from_plant` builds its inputs from the
+//!   `table-physics` plant model's outputs (closed loops without FMI).
 //! - [`signal`]: the built-in random-phase multisine of docs/test-signal.md.
 //! - [`fft`]: the deterministic DFT behind it; [`complex`]: its number type.
 //!

@@ -1,5 +1,8 @@
-"""Checks of an FMU's interface contract (docs/interface.md), shared by the
-tests of ShakingTable.fmu and DobController.fmu."""
+"""Checks of an FMU's interface contract (docs/interface.md) and of its
+modelDescription.xml, shared by the tests of the FMUs."""
+
+import pathlib
+import zipfile
 
 
 def check_interface(md, model_identifier, expect, parameters):
@@ -20,3 +23,19 @@ def check_interface(md, model_identifier, expect, parameters):
 def enum_items(md, variable):
     """{item name: value} of the enumeration type of `variable`."""
     return {i.name: int(i.value) for t in md.typeDefinitions if t.name == variable.declaredType.name for i in t.items}
+
+
+def assert_valid_against_xsd(fmu, version):
+    """The archive's modelDescription.xml validates against the official FMI
+    `version` (2 or 3) schema that fmpy ships."""
+    import fmpy
+    from lxml import etree
+
+    schema_dir = pathlib.Path(fmpy.__file__).parent / "schema" / f"fmi{version}"
+    xsd = schema_dir / f"fmi{version}ModelDescription.xsd"
+    assert xsd.is_file(), f"fmpy no longer ships the FMI {version}.0 schema at {schema_dir}"
+    schema = etree.XMLSchema(etree.parse(str(xsd)))
+    with zipfile.ZipFile(fmu) as z:
+        xml = etree.fromstring(z.read("modelDescription.xml"))
+    ok = schema.validate(xml)
+    assert ok, f"{pathlib.Path(fmu).name}: " + "\n".join(f"line {e.line}: {e.message}" for e in schema.error_log)

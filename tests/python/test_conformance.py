@@ -19,7 +19,6 @@ import math
 import pathlib
 import subprocess
 import sys
-import zipfile
 
 import numpy as np
 import pytest
@@ -30,6 +29,8 @@ from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import FMU2Slave, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 from fmpy.util import read_csv
 from fmpy.validation import validate_fmu
+
+from contract import assert_valid_against_xsd
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
 CROSSCHECK = ROOT / "crosscheck"
@@ -77,16 +78,7 @@ def test_fmu_manipulation_toolbox_check_finds_no_error(fmu):
 
 
 def test_model_description_validates_against_the_official_fmi2_xsd(fmu):
-    from lxml import etree
-
-    schema_dir = pathlib.Path(fmpy.__file__).parent / "schema" / "fmi2"
-    xsd = schema_dir / "fmi2ModelDescription.xsd"
-    assert xsd.is_file(), f"fmpy no longer ships the FMI 2.0 schema at {schema_dir}"
-    schema = etree.XMLSchema(etree.parse(str(xsd)))
-    with zipfile.ZipFile(fmu) as z:
-        xml = etree.fromstring(z.read("modelDescription.xml"))
-    ok = schema.validate(xml)
-    assert ok, f"{fmu.name}: " + "\n".join(f"line {e.line}: {e.message}" for e in schema.error_log)
+    assert_valid_against_xsd(fmu, 2)
 
 
 # ---------------------------------------------------------------------------

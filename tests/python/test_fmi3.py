@@ -25,6 +25,7 @@ from fmpy.fmi3 import FMU3Slave
 from fmpy.validation import validate_fmu
 
 from conftest import FMU_DIR, _fmu
+from contract import assert_valid_against_xsd
 from cosim import CTRL_OUT, CTRL_SENSORS, H, PLANT_OUT, run_closed_loop
 
 NAMES = ["ShakingTable", "DobController", "Specimen"]
@@ -50,16 +51,7 @@ def test_fmpy_validate_fmu_finds_no_problem(fmu3):
 
 
 def test_model_description_validates_against_the_official_fmi3_xsd(fmu3):
-    from lxml import etree
-
-    schema_dir = pathlib.Path(fmpy.__file__).parent / "schema" / "fmi3"
-    xsd = schema_dir / "fmi3ModelDescription.xsd"
-    assert xsd.is_file(), f"fmpy no longer ships the FMI 3.0 schema at {schema_dir}"
-    schema = etree.XMLSchema(etree.parse(str(xsd)))
-    with zipfile.ZipFile(fmu3) as z:
-        xml = etree.fromstring(z.read("modelDescription.xml"))
-    ok = schema.validate(xml)
-    assert ok, f"{fmu3.name}: " + "\n".join(f"line {e.line}: {e.message}" for e in schema.error_log)
+    assert_valid_against_xsd(fmu3, 3)
 
 
 def test_archive_layout_and_the_same_table_as_fmi2(fmu3):

@@ -236,6 +236,7 @@ impl Controller {
 
     /// Every filter state, flattened (2 feedforward + 1 velocity + 15 DOB),
     /// for continuity checks.
+    #[inline]
     pub fn states(&self) -> [f64; 18] {
         let mut s = [0.0; 18];
         s[..2].copy_from_slice(&self.feedforward.state());

@@ -143,6 +143,7 @@ impl Dob {
     }
 
     /// All filter states, flattened (2 + 5·2 + 3 values), for comparisons.
+    #[inline]
     pub fn states(&self) -> [f64; 15] {
         let mut out = [0.0; 15];
         out[..2].copy_from_slice(&self.first.state());

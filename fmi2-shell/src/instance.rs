@@ -129,6 +129,9 @@ pub struct Instance<M: Model> {
     /// Value references of the Reals the model calculates (outputs,
     /// calculated parameters, locals), checked finite after each calculation.
     calculated_reals: Vec<u32>,
+    /// The same, as runs of consecutive value references `lo..hi`, so that the
+    /// check after each calculation is one pass over contiguous values.
+    calculated_runs: Vec<(usize, usize)>,
 }
 
 /// One value reference, digested from its [`Variable`] so that a get or set that
@@ -147,6 +150,10 @@ struct Slot {
     calculated: bool,
     /// A parameter: setting it rebuilds or tunes the model ([`Instance::after_set`]).
     parameter: bool,
+    /// Setting it after initialization makes the outputs stale: false only for
+    /// an input that no output depends on directly (ModelStructure/Outputs), as
+    /// the plant's valve_command, read by the step only.
+    feeds_outputs: bool,
     /// A Real's accepted range: [min, max], ±∞ where the table gives none.
     lo: f64,
     hi: f64,
@@ -159,11 +166,12 @@ impl Slot {
         settable_in: 0,
         calculated: false,
         parameter: false,
+        feeds_outputs: true,
         lo: f64::NEG_INFINITY,
         hi: f64::INFINITY,
     };
 
-    fn of(index: usize, var: &Variable) -> Slot {
+    fn of(index: usize, var: &Variable, all: &[Variable]) -> Slot {
         let (lo, hi) = match var.kind {
             Kind::Real { min, max, .. } => (min.unwrap_or(f64::NEG_INFINITY), max.unwrap_or(f64::INFINITY)),
             _ => (f64::NEG_INFINITY, f64::INFINITY),
@@ -178,10 +186,20 @@ impl Slot {
             settable_in,
             calculated: matches!(var.causality, Causality::Output | Causality::CalculatedParameter | Causality::Local),
             parameter: var.causality == Causality::Parameter,
+            feeds_outputs: var.causality != Causality::Input || feeds_outputs(var, all),
             lo,
             hi,
         }
     }
+}
+
+/// Whether an output or a local depends on input `input` directly; one that
+/// declares no dependencies depends on every input.
+fn feeds_outputs(input: &Variable, all: &[Variable]) -> bool {
+    all.iter().any(|v| match v.causality {
+        Causality::Output | Causality::Local => v.depends_on.is_none_or(|d| d.contains(&input.name)),
+        _ => false,
+    })
 }
 
 /// The standard's rules on which variable may be set in which state (§2.2.7).
@@ -259,15 +277,24 @@ impl<M: Model> Instance<M> {
         let n = info.variables.iter().map(|v| v.vr as usize + 1).max().unwrap_or(0);
         let mut slots = vec![Slot::UNUSED; n];
         for (i, v) in info.variables.iter().enumerate() {
-            slots[v.vr as usize] = Slot::of(i, v);
+            slots[v.vr as usize] = Slot::of(i, v, info.variables);
         }
-        let calculated_reals = info
+        let calculated_reals: Vec<u32> = info
             .variables
             .iter()
             .filter(|v| v.kind.base_type() == BaseType::Real && slots[v.vr as usize].calculated)
             .map(|v| v.vr)
             .collect();
-        Instance { logger, s: Snapshot::fresh(), slots, strings: Vec::new(), calculated_reals }
+        let mut sorted: Vec<usize> = calculated_reals.iter().map(|&vr| vr as usize).collect();
+        sorted.sort_unstable();
+        let mut calculated_runs: Vec<(usize, usize)> = Vec::new();
+        for i in sorted {
+            match calculated_runs.last_mut() {
+                Some(run) if run.1 == i => run.1 = i + 1,
+                _ => calculated_runs.push((i, i + 1)),
+            }
+        }
+        Instance { logger, s: Snapshot::fresh(), slots, strings: Vec::new(), calculated_reals, calculated_runs }
     }
 
     pub fn state(&self) -> State {
@@ -376,18 +403,21 @@ impl<M: Model> Instance<M> {
         let call = Call::SetReal;
         let state = self.s.state.bit();
         let mut parameters = false;
+        let mut feeds_outputs = false;
         for (&vr, &x) in vrs.iter().zip(xs) {
             // `&`, not `&&`: one branch for all four conditions.
             let accepted = self.slot(vr, BaseType::Real).is_some_and(|s| {
                 parameters |= s.parameter;
+                feeds_outputs |= s.feeds_outputs;
                 (s.settable_in & state != 0) & x.is_finite() & (x >= s.lo) & (x <= s.hi)
             });
             if !accepted {
                 return Err(self.refusal_real(call, vr, x));
             }
         }
-        self.s.outputs_stale = true;
         let after_init = self.s.state == State::StepComplete;
+        // Before initialization ends the model itself may be rebuilt from the inputs.
+        self.s.outputs_stale |= feeds_outputs | !after_init;
         if !parameters {
             // Inputs only (a master's every step): nothing else to do.
             for (&vr, &x) in vrs.iter().zip(xs) {
@@ -513,6 +543,10 @@ impl<M: Model> Instance<M> {
     /// an error, with the inputs that led there.
     fn check_outputs_finite(&self, call: Call) -> Result<(), String> {
         let v = &self.s.values;
+        let finite = |run: &(usize, usize)| v.real[run.0..run.1].iter().fold(true, |all, x| all & x.is_finite());
+        if self.calculated_runs.iter().all(finite) {
+            return Ok(());
+        }
         let Some(&bad) = self.calculated_reals.iter().find(|&&vr| !v.real[vr as usize].is_finite()) else {
             return Ok(());
         };

@@ -24,6 +24,35 @@ fn lag_matches_its_exact_solution() {
     assert!((y - expected).abs() < 1e-12, "{y} vs {expected}");
 }
 
+/// After initialization, setting an input that no output depends on (w)
+/// leaves the outputs as they were; setting one they depend on (u), or a
+/// step, makes the next get recalculate. Counted, since the values would be
+/// the same either way.
+#[test]
+fn a_get_recalculates_only_after_what_the_outputs_depend_on() {
+    let calculations = || CALCULATIONS.with(|n| n.get());
+    let i = Inst::new("stale");
+    i.init(None);
+    assert_eq!(i.step(0.0, 0.01), fmi2Status::fmi2OK);
+    let (s, y0) = i.get_real(Y);
+    assert_eq!(s, fmi2Status::fmi2OK);
+    let after_step = calculations();
+    assert_eq!(i.set_real(W, 3.0), fmi2Status::fmi2OK);
+    assert_eq!(i.get_real(Y), (fmi2Status::fmi2OK, y0));
+    assert_eq!(calculations(), after_step, "w feeds no output: no recalculation");
+    assert_eq!(i.set_real(U, 2.0), fmi2Status::fmi2OK);
+    let (_, y1) = i.get_real(Y);
+    assert_eq!(calculations(), after_step + 1, "u feeds y: one recalculation");
+    assert_eq!(y1, y0 + 0.5 * 2.0, "y = x + d u with d = 0.5");
+    // w reaches the state through the step: x' = -x/tau + u + w.
+    assert_eq!(i.step(0.01, 0.01), fmi2Status::fmi2OK);
+    let (_, y2) = i.get_real(Y);
+    assert_eq!(calculations(), after_step + 2);
+    let x1 = y0; // u was 0 in the first step and d u = 0 then.
+    let a = (-0.01f64).exp();
+    assert!((y2 - (a * x1 + (1.0 - a) * 5.0 + 1.0)).abs() < 1e-15, "{y2}");
+}
+
 #[test]
 fn instantiate_refuses_wrong_guid_type_and_null_callbacks() {
     let cb = callbacks();

@@ -115,6 +115,10 @@ impl DobController {
     /// number is never stepped on with fmi2OK.
     fn check_finite(&self, at: f64) -> Result<(), String> {
         let states = self.ctrl.states();
+        // One pass without a branch per state; the position only for the message.
+        if states.iter().fold(true, |all, x| all & x.is_finite()) {
+            return Ok(());
+        }
         match states.iter().position(|x| !x.is_finite()) {
             None => Ok(()),
             Some(i) => Err(format!(

@@ -29,6 +29,13 @@ pub const FLAG: u32 = 6;
 pub const LABEL: u32 = 7;
 pub const TAU2: u32 = 8;
 pub const PANIC_AT: u32 = 9;
+pub const W: u32 = 10;
+
+thread_local! {
+    /// Calls of `Lag::calculate` on this thread (each test has its own), to
+    /// see when the shell recalculates.
+    pub static CALCULATIONS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
 
 static VARS: &[Variable] = &[
     Variable {
@@ -131,6 +138,16 @@ static VARS: &[Variable] = &[
         description: "a step past this time panics (tests the shell's catch_unwind)",
         depends_on: None,
     },
+    Variable {
+        vr: W,
+        name: "w",
+        kind: Kind::Real { unit: Some("V"), start: Some(0.0), min: None, max: None },
+        causality: Input,
+        variability: Continuous,
+        initial: None,
+        description: "a second input, read by the step only: no output depends on it directly",
+        depends_on: None,
+    },
 ];
 
 static ENUMS: &[EnumType] = &[EnumType {
@@ -163,6 +180,7 @@ impl Model for Lag {
         Ok(Lag { x: 0.0, tau: v.r(TAU) })
     }
     fn calculate(&mut self, v: &mut Values) {
+        CALCULATIONS.with(|n| n.set(n.get() + 1));
         v.set_r(Y, self.x + v.r(D) * v.r(U));
         v.set_r(TAU2, 2.0 * self.tau);
     }
@@ -172,7 +190,7 @@ impl Model for Lag {
             panic!("deliberate panic at t = {t}");
         }
         let a = (-h / self.tau).exp();
-        self.x = a * self.x + (1.0 - a) * self.tau * v.r(U);
+        self.x = a * self.x + (1.0 - a) * self.tau * (v.r(U) + v.r(W));
         if v.r(U) > 100.0 {
             log.warning("u is large");
         }

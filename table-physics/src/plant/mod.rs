@@ -238,6 +238,10 @@ impl Plant {
             "specimen deflection Y_t - Y_z",
             "specimen deflection rate",
         ];
+        // One pass without a branch per state; the rest only for the message.
+        if self.x.iter().fold(self.element.e.is_finite(), |all, x| all & x.is_finite()) {
+            return Ok(());
+        }
         if let Some(i) = (0..crate::model::N).find(|&i| !self.x[i].is_finite()) {
             return Err(format!("the plant's {} is {}: the model diverged", NAMES[i], self.x[i]));
         }

@@ -23,7 +23,8 @@ import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 
-# (criterion id, what it is, target in ns or None)
+# (criterion id, what it is, target): a target is ns, "<k>x:<id>" (at most k times that
+# benchmark's median), a tuple of both, or None.
 ROWS = [
     ("Closed loop through the C ABI (per 0.2 ms step)", None, None),
     ("closed_loop/gauss_seidel/none+dob", "Gauss–Seidel step, bare table, DOB on", 200),
@@ -32,8 +33,10 @@ ROWS = [
     ("closed_loop/gauss_seidel/linear-6.6Hz+dob", "Gauss–Seidel step, 6.6 Hz specimen, DOB on", 200),
     ("closed_loop/gauss_seidel/linear-13.2Hz+dob", "Gauss–Seidel step, 13.2 Hz specimen, DOB on", 200),
     ("closed_loop/gauss_seidel/degrading+dob", "Gauss–Seidel step, degrading specimen (drifting), DOB on", 200),
-    ("closed_loop/gauss_seidel/bouc-wen+dob", "Gauss–Seidel step, Bouc–Wen specimen, DOB on", 200),
-    ("closed_loop/gauss_seidel/energy-degrading+dob", "Gauss–Seidel step, energy-degrading specimen, DOB on", 200),
+    ("closed_loop/gauss_seidel/bouc-wen+dob", "Gauss–Seidel step, Bouc–Wen specimen, DOB on",
+     (200, "1.5x:closed_loop/gauss_seidel/linear-6.6Hz+dob")),
+    ("closed_loop/gauss_seidel/energy-degrading+dob", "Gauss–Seidel step, energy-degrading specimen, DOB on",
+     (200, "1.5x:closed_loop/gauss_seidel/linear-6.6Hz+dob")),
     ("closed_loop/gauss_seidel/external+dob", "Gauss–Seidel step, external specimen force, DOB on", 200),
     ("closed_loop/gauss_seidel_scalar/linear-6.6Hz+dob", "same, one value reference per call (8 get/set calls)", None),
     ("closed_loop/gauss_seidel_recording/linear-6.6Hz+dob", "same, reading 6 plant + 5 controller outputs (as the runner)", None),
@@ -147,7 +150,13 @@ def instruction_table(bench):
             continue
         r = now[key].get("plant_step_random")
         ratio = "" if r is None else f"{r:,} ({r / now[key]['plant_step']:.1f}×{' ✓' if r <= 2 * now[key]['plant_step'] else ' ✗'})"
-        row = f"| {what} | {now[key]['closed_loop']:,} | {now[key]['plant_step']:,} | {ratio} |"
+        closed = f"{now[key]['closed_loop']:,}"
+        linear = now.get("linear-6.6Hz", {}).get("closed_loop")
+        if key in ("bouc-wen", "energy-degrading") and linear:
+            # The hysteretic specimens' target: at most 1.5x the linear specimen's step.
+            k = now[key]["closed_loop"] / linear
+            closed += f" ({k:.2f}× linear, target ≤ 1.5×{' ✓' if k <= 1.5 else ' ✗'})"
+        row = f"| {what} | {closed} | {now[key]['plant_step']:,} | {ratio} |"
         if old:
             before = old.get(key, {}).get("closed_loop")
             row += f" {before:,} |" if before else " |"
@@ -216,6 +225,27 @@ def native_sweep_rows(path, before):
     return lines
 
 
+def goal_cells(est, ns, goal):
+    """The ✓/✗ (and ratio) after the median, and the target cell, of one row."""
+    if goal is None:
+        return " | |"
+    marks, targets = "", []
+    for g in goal if isinstance(goal, tuple) else (goal,):
+        if isinstance(g, str):
+            # "2x:<id>": at most twice that benchmark's median.
+            factor, ref = g.split(":", 1)
+            ref_ns = est.get(ref, {}).get("new")
+            versus = "fixed" if ref.startswith("variable_step/") else "linear"
+            if ref_ns:
+                ok = " ✓" if ns <= float(factor.rstrip("x")) * ref_ns else " ✗"
+                marks += f" ({ns / ref_ns:.2f}× {versus}{ok})"
+            targets.append(f"≤ {factor} {versus}")
+        else:
+            marks += " ✓" if ns <= g else " ✗"
+            targets.append(f"≤ {show(g)}")
+    return f"{marks} | {', '.join(targets)} |"
+
+
 def main():
     target = target_dir()
     est = estimates(target / "criterion")
@@ -229,17 +259,7 @@ def main():
         e = est.get(key, {})
         if "new" not in e:
             continue
-        if isinstance(goal, str):
-            # "2x:<id>": at most twice that benchmark's median.
-            factor, ref = goal.split(":", 1)
-            ref_ns = est.get(ref, {}).get("new")
-            goal_ns = float(factor.rstrip("x")) * ref_ns if ref_ns else None
-            ratio = f" ({e['new'] / ref_ns:.2f}× fixed)" if ref_ns else ""
-            ok = "" if goal_ns is None else (" ✓" if e["new"] <= goal_ns else " ✗")
-            row = f"| {what} | {show(e['new'])}{ratio}{ok} | ≤ {factor} fixed |"
-        else:
-            ok = "" if goal is None else (" ✓" if e["new"] <= goal else " ✗")
-            row = f"| {what} | {show(e['new'])}{ok} | {'≤ ' + show(goal) if goal else ''} |"
+        row = f"| {what} | {show(e['new'])}{goal_cells(est, e['new'], goal)}"
         if before:
             row += f" {show(e.get('before'))} |"
         lines.append(row)

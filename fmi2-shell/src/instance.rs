@@ -520,13 +520,7 @@ impl<M: Model> Instance<M> {
             return Ok(());
         }
         match self.s.state {
-            State::InitializationMode => {
-                if self.s.model_stale || self.s.model.is_none() {
-                    let m = M::new(&self.s.values).map_err(|e| format!("{}: {e}", call.name()))?;
-                    self.s.model = Some(m);
-                    self.s.model_stale = false;
-                }
-            }
+            State::InitializationMode => self.build_for_initialization(call)?,
             State::StepComplete => {}
             // Terminated, Error, ...: report the last values computed.
             _ => return Ok(()),
@@ -539,14 +533,37 @@ impl<M: Model> Instance<M> {
         Ok(())
     }
 
+    /// The model for the outputs of initialization mode, if the parameters
+    /// changed. Out of line: a model is large (the plant's is 16 kB), and a
+    /// frame that holds one would be set up on every get after a step.
+    #[cold]
+    #[inline(never)]
+    fn build_for_initialization(&mut self, call: Call) -> Result<(), String> {
+        if self.s.model_stale || self.s.model.is_none() {
+            let m = M::new(&self.s.values).map_err(|e| format!("{}: {e}", call.name()))?;
+            self.s.model = Some(m);
+            self.s.model_stale = false;
+        }
+        Ok(())
+    }
+
     /// No output is ever handed out non-finite: the step that produced it is
     /// an error, with the inputs that led there.
+    #[inline]
     fn check_outputs_finite(&self, call: Call) -> Result<(), String> {
         let v = &self.s.values;
         let finite = |run: &(usize, usize)| v.real[run.0..run.1].iter().fold(true, |all, x| all & x.is_finite());
         if self.calculated_runs.iter().all(finite) {
             return Ok(());
         }
+        self.non_finite_output(call)
+    }
+
+    /// The error for the first non-finite output, naming it and the inputs.
+    #[cold]
+    #[inline(never)]
+    fn non_finite_output(&self, call: Call) -> Result<(), String> {
+        let v = &self.s.values;
         let Some(&bad) = self.calculated_reals.iter().find(|&&vr| !v.real[vr as usize].is_finite()) else {
             return Ok(());
         };

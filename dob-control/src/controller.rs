@@ -234,6 +234,14 @@ impl Controller {
         self.force.as_ref()
     }
 
+    /// Whether every entry of [`Controller::states`] is finite, read in place
+    /// (no copy): the check after every step.
+    #[inline]
+    pub fn states_finite(&self) -> bool {
+        let ff = self.feedforward.state();
+        ff[0].is_finite() & ff[1].is_finite() & self.velocity_filter.state()[0].is_finite() & self.dob.states_finite()
+    }
+
     /// Every filter state, flattened (2 feedforward + 1 velocity + 15 DOB),
     /// for continuity checks.
     #[inline]

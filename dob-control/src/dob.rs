@@ -142,6 +142,16 @@ impl Dob {
         &self.compensator
     }
 
+    /// Whether every entry of [`Self::states`] is finite, read in place:
+    /// building the flattened copy first stalls on its partial stores.
+    #[inline]
+    pub fn states_finite(&self) -> bool {
+        let finite = |s: &[f64]| s.iter().fold(true, |all, x| all & x.is_finite());
+        self.rest
+            .iter()
+            .fold(finite(&self.first.state()) & finite(&self.compensator.state()), |all, b| all & finite(&b.state()))
+    }
+
     /// All filter states, flattened (2 + 5·2 + 3 values), for comparisons.
     #[inline]
     pub fn states(&self) -> [f64; 15] {

@@ -153,3 +153,27 @@ fn feedback_law_matches_equations_9_and_10() {
     let expect = -p.f_ta * p.k_ta - p.f_tv * p.k_ta * b0;
     assert!((y.feedback_command - expect).abs() < 1e-15, "{} vs {expect}", y.feedback_command);
 }
+
+/// `states_finite` reads the states in place; it must agree with the
+/// flattened `states()` whichever filter an infinite input reaches first:
+/// a_ref only the feedforward, Y_ta the velocity filter and the observer,
+/// P_m the observer alone.
+#[test]
+fn states_finite_agrees_with_the_flattened_states() {
+    let p = ControllerParams::from_preset(Preset::Tuned);
+    let quiet = Inputs { table_acceleration: 0.1, cylinder_pressure: 1e5, ..Inputs::default() };
+    let cases = [
+        Inputs { acceleration_reference: f64::INFINITY, ..quiet },
+        Inputs { table_acceleration: f64::NAN, ..quiet },
+        Inputs { cylinder_pressure: f64::NEG_INFINITY, ..quiet },
+    ];
+    for bad in cases {
+        let mut c = Controller::new(&p).unwrap();
+        c.step(&quiet, true);
+        assert!(c.states_finite() && c.states().iter().all(|x| x.is_finite()));
+        c.step(&bad, true);
+        let flattened = c.states().iter().all(|x| x.is_finite());
+        assert!(!flattened, "{bad:?} leaves every state finite");
+        assert_eq!(c.states_finite(), flattened, "{bad:?}");
+    }
+}

@@ -114,11 +114,11 @@ impl DobController {
     /// The first non-finite filter state, as an error: a state that is not a
     /// number is never stepped on with fmi2OK.
     fn check_finite(&self, at: f64) -> Result<(), String> {
-        let states = self.ctrl.states();
-        // One pass without a branch per state; the position only for the message.
-        if states.iter().fold(true, |all, x| all & x.is_finite()) {
+        if self.ctrl.states_finite() {
             return Ok(());
         }
+        // The position only for the message.
+        let states = self.ctrl.states();
         match states.iter().position(|x| !x.is_finite()) {
             None => Ok(()),
             Some(i) => Err(format!(

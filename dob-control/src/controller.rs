@@ -63,12 +63,39 @@ pub struct Outputs {
 
 /// Everything computed at one sample, kept so `advance` can update the
 /// states with exactly the values `output` reported.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 struct Evaluation {
     out: Outputs,
     dob: DobSignals,
     force: Option<ForceSignals>,
     velocity_filter_out: f64,
+}
+
+/// One sample evaluated by [`Controller::evaluate_into`].
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Sample {
+    u: Inputs,
+    dob_enabled: bool,
+    ev: Evaluation,
+}
+
+impl Sample {
+    /// The sample's outputs.
+    pub fn outputs(&self) -> &Outputs {
+        &self.ev.out
+    }
+
+    /// Evaluated for exactly these inputs (bit for bit) and gate.
+    #[inline]
+    pub fn is_for(&self, u: &Inputs, dob_enabled: bool) -> bool {
+        let a = &self.u;
+        (a.acceleration_reference.to_bits() == u.acceleration_reference.to_bits())
+            & (a.piston_displacement.to_bits() == u.piston_displacement.to_bits())
+            & (a.table_acceleration.to_bits() == u.table_acceleration.to_bits())
+            & (a.cylinder_pressure.to_bits() == u.cylinder_pressure.to_bits())
+            & (a.specimen_force_measured.to_bits() == u.specimen_force_measured.to_bits())
+            & (self.dob_enabled == dob_enabled)
+    }
 }
 
 /// The shaking-table controller with disturbance observer.
@@ -147,7 +174,7 @@ impl Controller {
     }
 
     #[inline(always)]
-    fn commit(&mut self, u: &Inputs, ev: &Evaluation) {
+    fn commit_evaluation(&mut self, u: &Inputs, ev: &Evaluation) {
         self.feedforward.advance(u.acceleration_reference);
         self.velocity_filter.advance(u.table_acceleration, ev.velocity_filter_out);
         self.dob.advance(&ev.dob);
@@ -167,14 +194,32 @@ impl Controller {
     /// `output`); afterwards `output` is for the next sample.
     pub fn advance(&mut self, u: &Inputs, dob_enabled: bool) {
         let ev = self.evaluate(u, dob_enabled);
-        self.commit(u, &ev);
+        self.commit_evaluation(u, &ev);
     }
 
     /// `output` and `advance` in one call (evaluates once).
     pub fn step(&mut self, u: &Inputs, dob_enabled: bool) -> Outputs {
         let ev = self.evaluate(u, dob_enabled);
-        self.commit(u, &ev);
+        self.commit_evaluation(u, &ev);
         ev.out
+    }
+
+    /// The sample for inputs `u`, evaluated into `out` without changing the
+    /// state: its outputs, and what [`Controller::commit`] needs to commit it
+    /// later without evaluating again.
+    #[inline]
+    pub fn evaluate_into(&self, u: &Inputs, dob_enabled: bool, out: &mut Sample) {
+        out.u = *u;
+        out.dob_enabled = dob_enabled;
+        out.ev = self.evaluate(u, dob_enabled);
+    }
+
+    /// Commit `s`, evaluated on this state (no sample committed since): bit
+    /// for bit `step(s.inputs(), s.dob_enabled())`.
+    #[inline]
+    pub fn commit(&mut self, s: &Sample) -> Outputs {
+        self.commit_evaluation(&s.u, &s.ev);
+        s.ev.out
     }
 
     /// Zero every filter state (back to the state after `new`).

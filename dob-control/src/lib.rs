@@ -60,7 +60,7 @@ pub mod tustin;
 
 pub use compensator::{CompensatorKind, CompensatorParams, ForceCompensator, COMPENSATOR_DEFAULT};
 pub use complex::Complex;
-pub use controller::{Controller, Inputs, Outputs};
+pub use controller::{Controller, Inputs, Outputs, Sample};
 pub use dob::Dob;
 pub use feedforward::IntegralCompensator;
 pub use param_error::{ParamError, Rule};

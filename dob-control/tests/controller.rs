@@ -177,3 +177,23 @@ fn states_finite_agrees_with_the_flattened_states() {
         assert_eq!(c.states_finite(), flattened, "{bad:?}");
     }
 }
+
+/// A sample evaluated for a get and committed by the step gives the bits of
+/// `step` (the same arithmetic, kept instead of repeated), over 2000 samples
+/// of a broadband input; and it is only for the inputs it was evaluated for.
+#[test]
+fn a_kept_sample_commits_as_step() {
+    use dob_control::Sample;
+    let p = ControllerParams::from_preset(Preset::Tuned);
+    let (mut kept, mut stepped) = (Controller::new(&p).unwrap(), Controller::new(&p).unwrap());
+    let mut s = Sample::default();
+    for k in 0..2000 {
+        let u = inputs(k);
+        kept.evaluate_into(&u, true, &mut s);
+        assert!(s.is_for(&u, true) && !s.is_for(&u, false));
+        assert!(!s.is_for(&Inputs { cylinder_pressure: -u.cylinder_pressure, ..u }, true));
+        let (a, b) = (kept.commit(&s), stepped.step(&u, true));
+        assert_eq!(format!("{a:?}"), format!("{b:?}"), "sample {k}");
+        assert_eq!(kept.states().map(f64::to_bits), stepped.states().map(f64::to_bits), "sample {k}");
+    }
+}

@@ -17,7 +17,7 @@
 pub mod variables;
 
 use dob_control::signal::{self, SignalParams};
-use dob_control::{CompensatorKind, Controller, ControllerParams, Inputs, Outputs};
+use dob_control::{CompensatorKind, Controller, ControllerParams, Inputs, Outputs, Sample};
 use fmi2_shell::model_description::read_fields;
 use fmi2_shell::{Log, Model, StepTime, Values};
 use serde::{Deserialize, Serialize};
@@ -45,6 +45,17 @@ pub struct DobController {
     /// parameters, regenerated on restore).
     #[serde(skip)]
     builtin: Option<Arc<Vec<f64>>>,
+    /// The sample `calculate` evaluated for a get, at sample index
+    /// `pending_k` (`u64::MAX`: none); the step commits it if its inputs are
+    /// still the same, instead of evaluating the sample again.
+    #[serde(skip)]
+    pending: Sample,
+    #[serde(skip, default = "no_sample")]
+    pending_k: u64,
+}
+
+fn no_sample() -> u64 {
+    u64::MAX
 }
 
 /// The built-in references alive in this process, by their parameters, so
@@ -156,8 +167,16 @@ impl Model for DobController {
     fn new(v: &Values) -> Result<Self, String> {
         let p = params(v)?;
         let ctrl = Controller::new(&p)?;
-        let mut c =
-            DobController { ctrl, ts: p.ts, k_next: 0, elapsed: 0.0, held: Outputs::default(), builtin: reference(v)? };
+        let mut c = DobController {
+            ctrl,
+            ts: p.ts,
+            k_next: 0,
+            elapsed: 0.0,
+            held: Outputs::default(),
+            builtin: reference(v)?,
+            pending: Sample::default(),
+            pending_k: u64::MAX,
+        };
         c.held = c.ctrl.output(&c.inputs(v, 0), v.b(DOB_ENABLED));
         Ok(c)
     }
@@ -165,8 +184,9 @@ impl Model for DobController {
     fn calculate(&mut self, v: &mut Values) {
         if self.at_sample_instant() {
             let u = self.inputs(v, self.k_next);
-            let o = self.ctrl.output(&u, v.b(DOB_ENABLED));
-            write(v, &o, u.acceleration_reference);
+            self.ctrl.evaluate_into(&u, v.b(DOB_ENABLED), &mut self.pending);
+            self.pending_k = self.k_next;
+            write(v, self.pending.outputs(), u.acceleration_reference);
         } else {
             let a_ref = self.builtin.as_ref().map_or(v.r(ACCELERATION_REFERENCE_USED), |s| {
                 s.get(self.k_next.saturating_sub(1) as usize).copied().unwrap_or(0.0)
@@ -190,10 +210,15 @@ impl Model for DobController {
         let dob = v.b(DOB_ENABLED);
         while (self.k_next as f64) < x {
             let u = self.inputs(v, self.k_next);
-            // `step` is `output` then `advance` with one evaluation (bit for bit the same).
-            self.held = self.ctrl.step(&u, dob);
+            // `commit` of the kept sample and `step` give the same bits.
+            self.held = if self.pending_k == self.k_next && self.pending.is_for(&u, dob) {
+                self.ctrl.commit(&self.pending)
+            } else {
+                self.ctrl.step(&u, dob)
+            };
             self.k_next += 1;
         }
+        self.pending_k = u64::MAX;
         self.elapsed = end;
         self.check_finite(at.absolute() + h).map_err(|e| {
             let u = self.inputs(v, self.k_next);

@@ -142,7 +142,18 @@ impl Dob {
         &self.compensator
     }
 
+    /// Whether every entry of [`Self::states`] is finite, read in place:
+    /// building the flattened copy first stalls on its partial stores.
+    #[inline]
+    pub fn states_finite(&self) -> bool {
+        let finite = |s: &[f64]| s.iter().fold(true, |all, x| all & x.is_finite());
+        self.rest
+            .iter()
+            .fold(finite(&self.first.state()) & finite(&self.compensator.state()), |all, b| all & finite(&b.state()))
+    }
+
     /// All filter states, flattened (2 + 5·2 + 3 values), for comparisons.
+    #[inline]
     pub fn states(&self) -> [f64; 15] {
         let mut out = [0.0; 15];
         out[..2].copy_from_slice(&self.first.state());

@@ -63,6 +63,12 @@ fn no_sample() -> u64 {
 /// (a signal is dropped with its last user).
 static SIGNALS: Mutex<Vec<(SignalParams, Weak<Vec<f64>>)>> = Mutex::new(Vec::new());
 
+/// The signal generated last, kept after its last user: a sweep frees one
+/// run's instance and instantiates the next with the same signal, which would
+/// otherwise be generated again (a fifth of a 40 s run's CPU). One signal, so
+/// memory stays bounded however many instances come and go.
+static LAST_SIGNAL: Mutex<Option<Arc<Vec<f64>>>> = Mutex::new(None);
+
 fn builtin_signal(p: &SignalParams) -> Result<Arc<Vec<f64>>, String> {
     let mut cache = SIGNALS.lock().unwrap_or_else(|e| e.into_inner());
     cache.retain(|(_, w)| w.strong_count() > 0);
@@ -71,6 +77,7 @@ fn builtin_signal(p: &SignalParams) -> Result<Arc<Vec<f64>>, String> {
     }
     let sig = Arc::new(signal::generate(p)?);
     cache.push((*p, Arc::downgrade(&sig)));
+    *LAST_SIGNAL.lock().unwrap_or_else(|e| e.into_inner()) = Some(sig.clone());
     Ok(sig)
 }
 
@@ -261,3 +268,30 @@ impl Model for DobController {
 fmi2_shell::export_fmu!(DobController);
 #[cfg(feature = "fmi3")]
 fmi3_shell::export_fmu3!(DobController);
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sweep's runs follow one another in a worker: the next instance of the
+    /// same signal gets the one generated for the last, even after that
+    /// instance's last user is gone; another signal replaces it.
+    #[test]
+    fn the_last_signal_outlives_its_instance() {
+        let p = SignalParams { duration: 8.0, ..SignalParams::default() };
+        let kept = |q: &SignalParams| {
+            let cache = SIGNALS.lock().unwrap();
+            cache.iter().find(|(c, _)| c == q).map_or(0, |(_, w)| w.strong_count())
+        };
+        let first = builtin_signal(&p).unwrap();
+        drop(first);
+        // Only the process's last signal holds it now; the next instance shares it.
+        assert_eq!(kept(&p), 1, "the signal died with its instance");
+        let again = builtin_signal(&p).unwrap();
+        assert_eq!(kept(&p), 2);
+        drop(again);
+        let other = builtin_signal(&SignalParams { seed: 2, ..p }).unwrap();
+        assert_eq!(kept(&p), 0, "a replaced signal without users stays alive");
+        drop(other);
+    }
+}

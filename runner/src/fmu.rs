@@ -22,6 +22,13 @@ pub struct Fmu {
     pub path: PathBuf,
     pub description: Description,
     pub model_identifier: String,
+    /// The platform binary, loaded once for as long as this lives. Each
+    /// instance loads it again and unloads it when freed; without this handle
+    /// the last free unloads the library, so the next run (a sweep's next
+    /// point) would pay for loading it again and lose what the FMU keeps
+    /// between its instances (the controller's last built-in reference).
+    /// Declared before `unpacked`, so it is unloaded before the files go.
+    resident: Option<libloading::Library>,
     /// None only for a description parsed on its own (tests).
     unpacked: Option<tempfile::TempDir>,
 }
@@ -61,6 +68,19 @@ impl Fmu {
         let xml = std::fs::read_to_string(&md_path)
             .with_context(|| format!("reading modelDescription.xml of {}", path.display()))?;
         let mut fmu = Fmu::from_xml(path, &xml)?;
+        let platform = match fmu.fmi_version() {
+            FmiVersion::V2 => fmi_rs::fmi2::PLATFORM,
+            FmiVersion::V3 => fmi_rs::fmi3::native::PLATFORM_TUPLE,
+        };
+        let binary = unpacked.path().join("binaries").join(platform).join(format!(
+            "{}.{}",
+            fmu.model_identifier,
+            std::env::consts::DLL_EXTENSION
+        ));
+        // A missing or unloadable binary is left to instantiation, whose error names the call.
+        // SAFETY: this is the library every instance of this FMU loads: loading it here
+        // only runs its initialisers before the first instance does.
+        fmu.resident = unsafe { libloading::Library::new(&binary) }.ok();
         fmu.unpacked = Some(unpacked);
         Ok(fmu)
     }
@@ -72,7 +92,7 @@ impl Fmu {
             .cs_model_identifier
             .clone()
             .ok_or_else(|| anyhow!("{} does not support co-simulation", path.display()))?;
-        Ok(Fmu { path: path.to_owned(), description, model_identifier, unpacked: None })
+        Ok(Fmu { path: path.to_owned(), description, model_identifier, resident: None, unpacked: None })
     }
 
     /// An FMU known only by its description: typing and look-up work, instantiation does not.

@@ -187,6 +187,20 @@ impl Cache {
         }
     }
 
+    /// The split of a varying step `h` ([`crate::varying`]) for a flow whose
+    /// spectral radius is at most `scale` times the model's (the degrading
+    /// specimen's changed stiffness); `None` when the series cannot serve it.
+    pub fn varying_split(&mut self, m: &LinearModel, h: f64, scale: f64) -> Option<crate::varying::Split<'_>> {
+        let norm1 = self.balanced.get_or_insert_with(|| Balanced::new(m)).norm1();
+        self.varying.split(m, scale * norm1, h)
+    }
+
+    /// Exponentials the varying steps hold (tests).
+    #[cfg(test)]
+    pub fn varying_entries(&self) -> usize {
+        self.varying.entries()
+    }
+
     /// The discretisation for `h` itself (the canonical one, extended).
     pub fn exact(&mut self, m: &LinearModel, h: f64) -> &Discretisation {
         self.parts(m, h).1

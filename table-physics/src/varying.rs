@@ -19,7 +19,7 @@
 //! seven terms reach rounding, five on average.
 
 use crate::discretise::Discretisation;
-use crate::model::{fits_pattern, flow, mat_vec, LinearModel, Mat, Vec9};
+use crate::model::{fits_pattern, flow, mat_vec, LinearModel, Vec9};
 
 /// Mantissa bits kept in h_q.
 const QUANT_BITS: u32 = 6;
@@ -37,29 +37,44 @@ pub(crate) fn quantized(h: f64) -> f64 {
     f64::from_bits(((h.to_bits() + (1u64 << (low - 1))) >> low) << low)
 }
 
-/// The exact weights at one h_q.
-#[derive(Clone, Debug)]
-struct Entry {
-    phi: Mat,
-    g_v: Vec9,
-    g_f: Vec9,
-}
-
 /// The exponentials at quantized steps, by binade (exponent bits) and the
 /// 6 mantissa bits, so a look-up is a short scan and an index; and A's
 /// nonzeros.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Varying {
-    binades: Vec<(u64, Vec<Option<Entry>>)>,
+    /// The discretisations at h_q, Hermite weights included (the degrading
+    /// specimen's force needs them).
+    binades: Vec<(u64, Vec<Option<Discretisation>>)>,
     /// A's nonzeros fit [`crate::model::flow`]'s pattern (checked once).
     sparse: Option<bool>,
 }
 
+/// A step h split as h_q + dh: the exact discretisation at h_q, dh, and how
+/// many terms the series over dh needs.
+pub(crate) struct Split<'a> {
+    pub d: &'a Discretisation,
+    pub dh: f64,
+    pub terms: usize,
+    /// A's nonzeros fit [`flow`]'s pattern.
+    sparse: bool,
+}
+
+impl Split<'_> {
+    /// A y, through A's nonzeros where they fit the pattern.
+    pub fn a(&self, m: &LinearModel, y: &Vec9) -> Vec9 {
+        if self.sparse {
+            flow(&m.a, y)
+        } else {
+            mat_vec(&m.a, y)
+        }
+    }
+}
+
 impl Varying {
-    /// The state after a step `h` from `x` with the command `v` and the extra
-    /// force `f` held; `norm1` is ‖B‖₁ of the balanced model. `None` when dh
-    /// is too long for the series (a step far above the 0.2 ms internal step).
-    pub fn step(&mut self, m: &LinearModel, norm1: f64, h: f64, x: &Vec9, v: f64, f: f64) -> Option<Vec9> {
+    /// The split of `h`; `norm1` bounds the spectral radius of the flow the
+    /// series will follow. `None` when dh is too long for the series (a step
+    /// far above the 0.2 ms internal step).
+    pub fn split(&mut self, m: &LinearModel, norm1: f64, h: f64) -> Option<Split<'_>> {
         let hq = quantized(h);
         let dh = h - hq;
         let terms = terms(norm1 * dh.abs())?;
@@ -75,23 +90,46 @@ impl Varying {
                 self.binades.len() - 1
             }
         };
-        let e = self.binades[b].1[slot].get_or_insert_with(|| {
-            let d = Discretisation::new(m, hq);
-            Entry { phi: d.phi, g_v: d.g_v, g_f: d.g_f }
-        });
+        let sparse = *self.sparse.get_or_insert_with(|| fits_pattern(&m.a));
+        let d = self.binades[b].1[slot].get_or_insert_with(|| Discretisation::new(m, hq));
+        Some(Split { d, dh, terms, sparse })
+    }
+
+    /// The exponentials held.
+    #[cfg(test)]
+    pub fn entries(&self) -> usize {
+        self.binades.iter().map(|(_, e)| e.iter().flatten().count()).sum()
+    }
+
+    /// The state after a step `h` from `x` with the command `v` and the extra
+    /// force `f` held; `norm1` is ‖B‖₁ of the balanced model. `None` when dh
+    /// is too long for the series.
+    pub fn step(&mut self, m: &LinearModel, norm1: f64, h: f64, x: &Vec9, v: f64, f: f64) -> Option<Vec9> {
+        let s = self.split(m, norm1, h)?;
+        let e = s.d;
         let x1 = mat_vec(&e.phi, x) + e.g_v * v + e.g_f * f;
-        if dh == 0.0 {
+        if s.dh == 0.0 {
             return Some(x1);
         }
-        let sparse = *self.sparse.get_or_insert_with(|| fits_pattern(&m.a));
-        let a = |y: &Vec9| if sparse { flow(&m.a, y) } else { mat_vec(&m.a, y) };
-        let w = a(&x1) + m.b_v * v + m.b_f * f;
-        let mut y = w;
-        for k in (2..=terms).rev() {
-            y = w + a(&y) * (dh / k as f64);
-        }
-        Some(x1 + y * dh)
+        Some(extend(&x1, s.dh, s.terms, |y| s.a(m, y), |y| s.a(m, y) + m.b_v * v + m.b_f * f))
     }
+}
+
+/// `x1` carried over `dh` along ẏ = rate(y), whose linear part is `a`:
+/// x1 + Σ_{k≥1} dh^k/k! a^(k−1)(rate(x1)), summed by Horner over `terms` terms.
+pub(crate) fn extend(
+    x1: &Vec9,
+    dh: f64,
+    terms: usize,
+    a: impl Fn(&Vec9) -> Vec9,
+    rate: impl Fn(&Vec9) -> Vec9,
+) -> Vec9 {
+    let w = rate(x1);
+    let mut y = w;
+    for k in (2..=terms).rev() {
+        y = w + a(&y) * (dh / k as f64);
+    }
+    x1 + y * dh
 }
 
 /// Terms of the series for ν = ‖B‖₁ dh, or `None` past [`MAX_TERMS`].

@@ -345,11 +345,11 @@ impl Plant {
         }
         if n_cuts == 0 {
             // h itself, not (t + h) − t, which jitters in its last bits with t.
-            return self.integrate_segment(t, h, v, f, rep);
+            return self.integrate_segment(t, h, v, f, false, rep);
         }
         let mut a = t;
         for &b in &cuts[..=n_cuts] {
-            self.integrate_segment(a, b - a, v, f, rep);
+            self.integrate_segment(a, b - a, v, f, true, rep);
             if rep.unconverged.is_some() {
                 return;
             }
@@ -358,7 +358,12 @@ impl Plant {
     }
 
     /// Equal sub-steps over \[a, a + len\], checking the stroke after each.
-    fn integrate_segment(&mut self, a: f64, len: f64, v: f64, f: f64, rep: &mut StepReport) {
+    /// `cut`: the segment is a piece of a step cut at a kink of K_b(t), whose
+    /// length says nothing of the master's steps: it takes the fixed-step path
+    /// and leaves the last step as it was, so a fixed-step master's steps
+    /// around a kink stay on the fixed-step path (no allocation, bit for bit
+    /// as before).
+    fn integrate_segment(&mut self, a: f64, len: f64, v: f64, f: f64, cut: bool, rep: &mut StepReport) {
         // The 1e-9 keeps h = 5 × 0.2 ms (computed as 0.0010000000000000002)
         // at 5 sub-steps instead of 6.
         let n = if len <= self.max_step { 1.0 } else { ((len / self.max_step) - 1e-9).ceil().max(1.0) };
@@ -367,8 +372,10 @@ impl Plant {
         let model = self.model.get_or_insert_with(|| LinearModel::new(&self.cfg.params, &self.cfg.specimen));
         let stroke = self.cfg.limits.stroke_max;
         let law = self.cfg.specimen.law();
-        let varying = self.last_step.is_some_and(|last| last != hs);
-        self.last_step = Some(hs);
+        let varying = !cut && self.last_step.is_some_and(|last| last != hs);
+        if !cut {
+            self.last_step = Some(hs);
+        }
         for i in 0..n {
             let ta = a + i as f64 * hs;
             let s = SubStepOf { h: hs, v, f, ta, varying };

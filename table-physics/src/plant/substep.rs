@@ -170,6 +170,7 @@ pub(super) fn substep(
         (Some(law), _) => {
             element_substep(model, cache, law, x, el, h, v, varying)?;
         }
+        (None, Specimen::Degrading { .. }) if varying => degrading_varying(model, cache, specimen, x, h, ta, v),
         (None, Specimen::Degrading { .. }) => {
             let (c, dh) = cache.canonical(model, h);
             degrading_substep(model, &c.d, dh, specimen, x, ta, v);
@@ -221,6 +222,42 @@ fn element_substep(
 /// exact over d.h (the canonical step, at whose end K_b is evaluated), then
 /// extended by dh to first order.
 fn degrading_substep(m: &LinearModel, d: &Discretisation, dh: f64, s: &Specimen, x: &mut Vec9, ta: f64, v: f64) {
+    let (mut x1, f_end, _) = degrading_piece(d, s, x, ta, v);
+    if dh != 0.0 {
+        // dx/dh = ẋ at the end of the step.
+        let xdot = mat_vec(&m.a, &x1) + m.b_v * v + m.b_f * f_end;
+        x1.axpy(dh, &xdot, 1.0);
+    }
+    *x = x1;
+}
+
+/// A degrading specimen's sub-step `h` whose length differs from the last:
+/// exact over the quantized h_q ([`crate::varying`]), whose exponentials
+/// recur, then over dh = h − h_q (|dh| ≤ h/128) by the series of the flow
+/// with the stiffness change held at its value at the end of h_q. Holding it
+/// errs by about ½ dh² K̇_b/M_b relative (below 1e-10 in the paper's window);
+/// the series is otherwise cut at rounding. The canonical exponential of h
+/// itself, the fixed-step path, would be a new exponential per distinct h.
+fn degrading_varying(m: &LinearModel, cache: &mut Cache, s: &Specimen, x: &mut Vec9, h: f64, ta: f64, v: f64) {
+    // The held change can add at most K_b to the stiffness A carries (K_b(t) ≥ 0).
+    let Some(split) = cache.varying_split(m, h, 2.0) else {
+        let (c, dh) = cache.canonical(m, h);
+        return degrading_substep(m, &c.d, dh, s, x, ta, v);
+    };
+    let (x1, _, k1) = degrading_piece(split.d, s, x, ta, v);
+    if split.dh == 0.0 {
+        *x = x1;
+        return;
+    }
+    // The force k1·e_b is linear in the state: part of the flow's operator.
+    let a = |y: &Vec9| split.a(m, y) + m.b_f * (k1 * y[E_B]);
+    *x = crate::varying::extend(&x1, split.dh, split.terms, a, |y| a(y) + m.b_v * v);
+}
+
+/// A degrading specimen over `d.h` from `ta`, exact for the cubic Hermite
+/// interpolant of its extra force: the state, the force at the end and the
+/// stiffness change at the end.
+fn degrading_piece(d: &Discretisation, s: &Specimen, x: &Vec9, ta: f64, v: f64) -> (Vec9, f64, f64) {
     let mut x1 = mat_vec(&d.phi, x) + d.g_v * v;
     let tb = ta + d.h;
     let inside = s.drifting(ta + 0.5 * d.h);
@@ -230,12 +267,7 @@ fn degrading_substep(m: &LinearModel, d: &Discretisation, dh: f64, s: &Specimen,
     if k0 != 0.0 || k1 != 0.0 || k0d != 0.0 || k1d != 0.0 {
         f_end = hermite(d, x, &mut x1, [k0, k0d, k1, k1d]);
     }
-    if dh != 0.0 {
-        // dx/dh = ẋ at the end of the step.
-        let xdot = mat_vec(&m.a, &x1) + m.b_v * v + m.b_f * f_end;
-        x1.axpy(dh, &xdot, 1.0);
-    }
-    *x = x1;
+    (x1, f_end, k1)
 }
 
 /// Adds the effect of F(t) = ΔK(t)·e_b(t) (e_b = Y_t − Y_z) to `x1`, given
@@ -259,4 +291,87 @@ fn hermite(d: &Discretisation, x0: &Vec9, x1: &mut Vec9, k: [f64; 4]) -> f64 {
     x1.axpy(k1 * p, &d.h01, 1.0);
     x1.axpy(k1d * p + k1 * q, &d.h11, 1.0);
     k1 * p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::model::N;
+
+    /// A state of the paper's magnitudes (m, m/s, Pa, V), not on a trajectory,
+    /// so that every mode is excited.
+    fn state() -> Vec9 {
+        Vec9::from_fn(|i, _| [2e-3, 0.05, 3e6, 1e-3, 0.02, 1.5, 1e-3, 4e-4, 0.03][i])
+    }
+
+    /// `h` from xorshift `x`, uniform in [0.1, 0.2] ms.
+    fn next_h(x: &mut u64) -> f64 {
+        *x ^= *x << 13;
+        *x ^= *x >> 7;
+        *x ^= *x << 17;
+        1e-4 * (1.0 + (*x >> 11) as f64 / (1u64 << 53) as f64)
+    }
+
+    fn worst(got: &Vec9, want: &Vec9, x: &Vec9) -> f64 {
+        (0..N).map(|i| (got[i] - want[i]).abs() / want[i].abs().max(x[i].abs())).fold(0.0, f64::max)
+    }
+
+    /// After the degrading window the stiffness is constant, so the exact step
+    /// is that of a linear specimen at the final stiffness. Both paths carry
+    /// the error of the force's cubic Hermite interpolant (about 6e-9 of this
+    /// state over 0.2 ms); the varying path (quantized exponential, then the
+    /// series over dh with the stiffness held) must not add to it.
+    #[test]
+    fn a_degrading_varying_step_is_as_exact_as_the_fixed_step() {
+        let s = crate::DEGRADING_SCENARIO;
+        let m = LinearModel::new(&crate::PlantParams::default(), &s);
+        let k_end = crate::specimen::specimen_stiffness(590.0, 3.86);
+        let exact_model =
+            LinearModel::new(&crate::PlantParams::default(), &Specimen::Linear { m_b: 590.0, k_b: k_end, c_b: 48.71 });
+        let x = state();
+        let (mut fresh, mut varying) = (Cache::default(), Cache::default());
+        let (mut fixed_err, mut varying_err): (f64, f64) = (0.0, 0.0);
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        for _ in 0..50 {
+            let h = next_h(&mut seed);
+            let d = Discretisation::new(&exact_model, h);
+            let exact = mat_vec(&d.phi, &x) + d.g_v * 0.3;
+            let mut fixed = x;
+            let (c, dh) = fresh.canonical(&m, h);
+            degrading_substep(&m, &c.d, dh, &s, &mut fixed, 40.0, 0.3);
+            let mut var = x;
+            degrading_varying(&m, &mut varying, &s, &mut var, h, 40.0, 0.3);
+            fixed_err = fixed_err.max(worst(&fixed, &exact, &x));
+            varying_err = varying_err.max(worst(&var, &exact, &x));
+        }
+        assert!(fixed_err > 1e-10 && fixed_err < 1e-7, "the reference's own error moved: {fixed_err:e}");
+        assert!(varying_err <= 1.05 * fixed_err, "varying {varying_err:e} against fixed {fixed_err:e}");
+    }
+
+    /// Before, across, inside and after the window, the two paths differ by
+    /// the change of the Hermite interpolant's error with the interval length
+    /// (h_q against h, |dh| ≤ h/128): a small fraction of that error.
+    #[test]
+    fn a_degrading_varying_step_is_the_fixed_step_one() {
+        let s = crate::DEGRADING_SCENARIO;
+        let m = LinearModel::new(&crate::PlantParams::default(), &s);
+        let x = state();
+        let (mut fresh, mut varying) = (Cache::default(), Cache::default());
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        let mut diff: f64 = 0.0;
+        for ta in [5.0, 8.0 - 1e-4, 8.0, 15.3, 31.9999, 32.0, 40.0] {
+            for _ in 0..50 {
+                let h = next_h(&mut seed);
+                let mut want = x;
+                let (c, dh) = fresh.canonical(&m, h);
+                degrading_substep(&m, &c.d, dh, &s, &mut want, ta, 0.3);
+                let mut got = x;
+                degrading_varying(&m, &mut varying, &s, &mut got, h, ta, 0.3);
+                diff = diff.max(worst(&got, &want, &x));
+            }
+        }
+        assert!(diff < 3e-10, "worst relative difference {diff:e}");
+        let entries: usize = varying.varying_entries();
+        assert!(entries <= 2 << 6, "{entries} exponentials for 350 steps in [0.1, 0.2] ms");
+    }
 }

@@ -21,6 +21,7 @@ system).
 import argparse
 import itertools
 import json
+import logging
 import math
 import os
 import pathlib
@@ -541,7 +542,18 @@ def runs_from_args(a):
     return grid(freqs, mrs, zetas, a.dob, presets, a.duration, a.seed, a.specimen_factory, a.compensator)
 
 
+class DaskCancelRace(logging.Filter):
+    """Drops one record: distributed's sync() (2026.11) answers Ctrl-C by scheduling a cancel of the future it
+    waits on, and when Ctrl-C comes before that future exists, the event loop logs the cancel's NameError with a
+    traceback, after the sweep's own one-line message. Every other record passes."""
+
+    def filter(self, record):
+        exc = record.exc_info[1] if record.exc_info else None
+        return not (isinstance(exc, NameError) and "future" in str(exc) and "sync.<locals>.cancel" in record.getMessage())
+
+
 def main(argv=None):
+    logging.getLogger("tornado.application").addFilter(DaskCancelRace())
     parser = build_parser()
     a = parser.parse_args(argv)
     try:

@@ -182,3 +182,21 @@ def test_cli_dry_run(capsys):
     out = capsys.readouterr()
     assert len(out.out.split()) == 3 * 2 * 2 * 2
     assert "24 runs + 4 bare" in out.err  # per preset, the bare table without and with the DOB
+
+
+def test_ctrl_c_race_of_dask_sync_is_filtered_and_nothing_else():
+    """The record distributed's sync() leaves when Ctrl-C beats its future (a NameError logged with a traceback
+    by tornado) is dropped; the same message with another error, and other records, pass."""
+    import logging
+
+    def record(msg, exc):
+        return logging.LogRecord("tornado.application", logging.ERROR, __file__, 1, msg, None,
+                                 (type(exc), exc, None) if exc else None)
+
+    f = sweep.DaskCancelRace()
+    msg = "Exception in callback functools.partial(<function sync.<locals>.cancel at 0x7f0c74640040>)"
+    race = NameError("cannot access free variable 'future' where it is not associated with a value in enclosing scope")
+    assert not f.filter(record(msg, race))
+    assert f.filter(record(msg, ValueError("future")))
+    assert f.filter(record("Exception in callback something_else", race))
+    assert f.filter(record("a plain error", None))

@@ -24,7 +24,8 @@ try:
 
     import_opensees()
 except ImportError as e:
-    pytest.skip(f"openseespy unavailable: {e}", allow_module_level=True)
+    pytest.skip(f"openseespy cannot be imported here ({e}); tests/setup-python.sh installs it from "
+                f"tests/requirements.txt where PyPI has a wheel for this platform", allow_module_level=True)
 
 from shaketable.specimens import examples as ex  # noqa: E402
 

@@ -205,7 +205,8 @@ def test_native_master_example_runs(monkeypatch, plant_fmu, controller_fmu):
     from shaketable import native
 
     if not native.available():
-        pytest.skip(native.UNAVAILABLE)
+        pytest.skip(f"{native.UNAVAILABLE}; tests/setup-python.sh builds and installs it with maturin, "
+                    f"which needs only the Rust toolchain")
     code = _python("python/README.md", 0)
     small = code.replace("n_steps=200_000", "n_steps=2_000")
     assert small != code

@@ -169,11 +169,6 @@ impl Cache {
         (self.canonical.get(i), h - hc)
     }
 
-    /// The balanced model of `m`, for pieces that are not a cached sub-step.
-    pub fn balanced(&mut self, m: &LinearModel) -> &Balanced {
-        self.balanced.get_or_insert_with(|| Balanced::new(m))
-    }
-
     /// The state after a step `h` that differs from the last one (see
     /// [`crate::varying`]), with command `v` and extra force `f` held.
     pub fn varying_step(&mut self, m: &LinearModel, h: f64, x: &Vec9, v: f64, f: f64) -> Vec9 {
@@ -192,7 +187,16 @@ impl Cache {
     /// specimen's changed stiffness); `None` when the series cannot serve it.
     pub fn varying_split(&mut self, m: &LinearModel, h: f64, scale: f64) -> Option<crate::varying::Split<'_>> {
         let norm1 = self.balanced.get_or_insert_with(|| Balanced::new(m)).norm1();
-        self.varying.split(m, scale * norm1, h)
+        self.varying.split(m, scale * norm1, h, false)
+    }
+
+    /// The split of a varying step `h` with the series of its Hermite
+    /// weights (a specimen with an element), and the balanced model for the
+    /// pieces the element cuts; the split is `None` when the series cannot
+    /// serve `h`.
+    pub fn varying_parts(&mut self, m: &LinearModel, h: f64) -> (Option<crate::varying::Split<'_>>, &Balanced) {
+        let b = self.balanced.get_or_insert_with(|| Balanced::new(m));
+        (self.varying.split(m, b.norm1(), h, true), b)
     }
 
     /// Exponentials the varying steps hold (tests).

@@ -70,6 +70,7 @@ mod building;
 mod cache;
 mod discretise;
 mod element;
+mod hermite_series;
 mod linalg;
 pub mod model;
 mod param_error;

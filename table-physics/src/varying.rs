@@ -19,6 +19,7 @@
 //! seven terms reach rounding, five on average.
 
 use crate::discretise::Discretisation;
+use crate::hermite_series::HermiteSeries;
 use crate::model::{fits_pattern, flow, mat_vec, LinearModel, Vec9};
 
 /// Mantissa bits kept in h_q.
@@ -42,11 +43,19 @@ pub(crate) fn quantized(h: f64) -> f64 {
 /// nonzeros.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Varying {
-    /// The discretisations at h_q, Hermite weights included (the degrading
-    /// specimen's force needs them).
-    binades: Vec<(u64, Vec<Option<Discretisation>>)>,
+    /// The quanta held, by binade.
+    binades: Vec<(u64, Vec<Option<Quantum>>)>,
     /// A's nonzeros fit [`crate::model::flow`]'s pattern (checked once).
     sparse: Option<bool>,
+}
+
+/// The discretisation at a quantized step h_q, Hermite weights included
+/// (the degrading specimen's force needs them), and for a specimen with an
+/// element the weights' series about h_q.
+#[derive(Clone, Debug)]
+struct Quantum {
+    d: Discretisation,
+    hermite: Option<HermiteSeries>,
 }
 
 /// A step h split as h_q + dh: the exact discretisation at h_q, dh, and how
@@ -55,6 +64,9 @@ pub(crate) struct Split<'a> {
     pub d: &'a Discretisation,
     pub dh: f64,
     pub terms: usize,
+    /// The Hermite weights' series about h_q, when asked for and the step
+    /// is short enough for it.
+    hermite: Option<&'a HermiteSeries>,
     /// A's nonzeros fit [`flow`]'s pattern.
     sparse: bool,
 }
@@ -68,13 +80,22 @@ impl Split<'_> {
             mat_vec(&m.a, y)
         }
     }
+
+    /// The Hermite weights (h00, h10, h01, h11) at h, when the split holds
+    /// their series: one term more than the free response's series, for the
+    /// factor L of h10 and h11.
+    pub fn hermite(&self) -> Option<[Vec9; 4]> {
+        let series = self.hermite?;
+        (self.terms < series.terms()).then(|| series.at(self.dh, self.terms + 1))
+    }
 }
 
 impl Varying {
     /// The split of `h`; `norm1` bounds the spectral radius of the flow the
     /// series will follow. `None` when dh is too long for the series (a step
-    /// far above the 0.2 ms internal step).
-    pub fn split(&mut self, m: &LinearModel, norm1: f64, h: f64) -> Option<Split<'_>> {
+    /// far above the 0.2 ms internal step). `hermite`: the split carries the
+    /// series of the Hermite weights too.
+    pub fn split(&mut self, m: &LinearModel, norm1: f64, h: f64, hermite: bool) -> Option<Split<'_>> {
         let hq = quantized(h);
         let dh = h - hq;
         let terms = terms(norm1 * dh.abs())?;
@@ -91,8 +112,14 @@ impl Varying {
             }
         };
         let sparse = *self.sparse.get_or_insert_with(|| fits_pattern(&m.a));
-        let d = self.binades[b].1[slot].get_or_insert_with(|| Discretisation::new(m, hq));
-        Some(Split { d, dh, terms, sparse })
+        let q = self.binades[b].1[slot].get_or_insert_with(|| Quantum { d: Discretisation::new(m, hq), hermite: None });
+        if hermite && q.hermite.is_none() {
+            // Enough terms for any dh of this quantum (at most half a quantum,
+            // 2^-(QUANT_BITS+1) h_q), and one for the factor L.
+            let most = norm1 * hq / f64::from(1u32 << (QUANT_BITS + 1));
+            q.hermite = self::terms(most).map(|k| HermiteSeries::new(m, &q.d, k + 2));
+        }
+        Some(Split { d: &q.d, dh, terms, hermite: q.hermite.as_ref().filter(|_| hermite), sparse })
     }
 
     /// The exponentials held.
@@ -105,7 +132,7 @@ impl Varying {
     /// force `f` held; `norm1` is ‖B‖₁ of the balanced model. `None` when dh
     /// is too long for the series.
     pub fn step(&mut self, m: &LinearModel, norm1: f64, h: f64, x: &Vec9, v: f64, f: f64) -> Option<Vec9> {
-        let s = self.split(m, norm1, h)?;
+        let s = self.split(m, norm1, h, false)?;
         let e = s.d;
         let x1 = mat_vec(&e.phi, x) + e.g_v * v + e.g_f * f;
         if s.dh == 0.0 {
@@ -133,7 +160,7 @@ pub(crate) fn extend(
 }
 
 /// Terms of the series for ν = ‖B‖₁ dh, or `None` past [`MAX_TERMS`].
-fn terms(nu: f64) -> Option<usize> {
+pub(crate) fn terms(nu: f64) -> Option<usize> {
     if !(nu.is_finite() && nu >= 0.0) {
         return None;
     }

@@ -16,12 +16,16 @@ use crate::element::{self, ElementState, Kin, Law, Piece, System};
 use crate::model::{mat_vec, LinearModel, Vec9, E_B, V_B};
 use crate::specimen::Specimen;
 use crate::taylor::Balanced;
+use crate::varying::{extend, Split};
 
 /// The plant's linear part over a sub-step, with its held command.
 struct PlantSystem<'a> {
     model: &'a LinearModel,
     /// The sub-step, when its length recurs: its cached discretisations.
     sub_step: Option<SubStep<'a>>,
+    /// The sub-step, when its length differs from the last: its length and
+    /// its split at the quantized step ([`crate::varying`]).
+    varying: Option<(f64, Split<'a>)>,
     balanced: &'a Balanced,
     valve_command: f64,
 }
@@ -104,6 +108,27 @@ impl System<1> for PlantSystem<'_> {
                 p11: kin(k.h11, 0.0),
                 dh,
             };
+        }
+        if let Some((_, s)) = self.varying.as_ref().filter(|(l, _)| *l == len) {
+            // A varying sub-step: exact over h_q, then the series over dh, for
+            // the free response and for the Hermite weights.
+            if let Some([h00, h10, h01, h11]) = s.hermite() {
+                let mut y = mat_vec(&s.d.phi, x0) + s.d.g_v * v;
+                if s.dh != 0.0 {
+                    y = extend(&y, s.dh, s.terms, |y| s.a(m, y), |y| s.a(m, y) + m.b_v * v);
+                }
+                y.axpy(f0, &h00, 1.0);
+                y.axpy(fd0, &h10, 1.0);
+                return PlantPiece {
+                    base: kin(Projection::of(m, &y), b_v),
+                    p01: kin(Projection::of(m, &h01), b_f),
+                    p11: kin(Projection::of(m, &h11), 0.0),
+                    y,
+                    h01,
+                    h11,
+                    dh: 0.0,
+                };
+            }
         }
         // Pieces cut at a sign change have lengths that never recur: they are
         // computed on their own (by Taylor series where short enough, see
@@ -191,9 +216,10 @@ pub(super) fn substep(
 
 /// Advances state `x` and the specimen's element `el` over a sub-step `h`.
 /// Returns the number of branch changes (Bouc–Wen kinks), or where the
-/// element's iteration failed. A varying sub-step is integrated as a cut
-/// piece is, by the Taylor series of the balanced model, not by a new
-/// exponential.
+/// element's iteration failed. A varying sub-step is exact over its
+/// quantized length and extended by the series over the rest (the free
+/// response and the Hermite weights, [`crate::hermite_series`]), not by a
+/// new exponential; the pieces the element cuts from it are cut pieces.
 #[allow(clippy::too_many_arguments)]
 fn element_substep(
     model: &LinearModel,
@@ -206,11 +232,12 @@ fn element_substep(
     varying: bool,
 ) -> Result<usize, element::Unconverged> {
     let mut sys = if varying {
-        PlantSystem { model, sub_step: None, balanced: cache.balanced(model), valve_command: v }
+        let (split, balanced) = cache.varying_parts(model, h);
+        PlantSystem { model, sub_step: None, varying: split.map(|s| (h, s)), balanced, valve_command: v }
     } else {
         let (canonical, exact, residual, balanced) = cache.parts(model, h);
         let sub_step = Some(SubStep { len: h, canonical, exact, residual });
-        PlantSystem { model, sub_step, balanced, valve_command: v }
+        PlantSystem { model, sub_step, varying: None, balanced, valve_command: v }
     };
     let mut els = [*el];
     let events = element::advance(&mut sys, &[*law], x, &mut els, h);
@@ -251,7 +278,7 @@ fn degrading_varying(m: &LinearModel, cache: &mut Cache, s: &Specimen, x: &mut V
     }
     // The force k1·e_b is linear in the state: part of the flow's operator.
     let a = |y: &Vec9| split.a(m, y) + m.b_f * (k1 * y[E_B]);
-    *x = crate::varying::extend(&x1, split.dh, split.terms, a, |y| a(y) + m.b_v * v);
+    *x = extend(&x1, split.dh, split.terms, a, |y| a(y) + m.b_v * v);
 }
 
 /// A degrading specimen over `d.h` from `ta`, exact for the cubic Hermite
@@ -373,5 +400,49 @@ mod tests {
         assert!(diff < 3e-10, "worst relative difference {diff:e}");
         let entries: usize = varying.varying_entries();
         assert!(entries <= 2 << 6, "{entries} exponentials for 350 steps in [0.1, 0.2] ms");
+    }
+
+    /// A Bouc–Wen (and an energy-damage) sub-step whose length differs from
+    /// the last takes the quantized exponential and the series over dh, for
+    /// the free response and the Hermite weights; it ends where the
+    /// fixed-step path (the exponential of h's canonical step, extended)
+    /// ends: the state to rounding (the force's part of a step, which
+    /// carries the weights' 7e-11 of hermite_series.rs, is a small part of
+    /// it; 2e-15 measured), the element's e to 4e-12. A cut piece's exact
+    /// series (the path these steps took before) differs from the fixed
+    /// path's e by the same 2.9e-12 on this state: the fixed path
+    /// integrates e over the canonical step and extends it.
+    #[test]
+    fn an_element_varying_step_is_the_fixed_step_one() {
+        let six = crate::SPECIMEN_6_6HZ;
+        let specimens = [
+            Specimen::BoucWen { m_b: six.m_b, k_b: six.k_b, c_b: six.c_b, law: crate::BOUC_WEN_DEFAULT },
+            Specimen::EnergyDegrading {
+                m_b: six.m_b,
+                k_b: six.k_b,
+                c_b: six.c_b,
+                damage: crate::ENERGY_DAMAGE_DEFAULT,
+            },
+        ];
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64;
+        for s in specimens {
+            let law = s.law().expect("an element");
+            let m = LinearModel::new(&crate::PlantParams::default(), &s);
+            let mut varying = Cache::default();
+            let (mut diff, mut e_diff): (f64, f64) = (0.0, 0.0);
+            for _ in 0..300 {
+                let h = next_h(&mut seed);
+                let x = state();
+                let (mut want, mut el_want) = (x, ElementState::default());
+                element_substep(&m, &mut Cache::default(), &law, &mut want, &mut el_want, h, 0.3, false).unwrap();
+                let (mut got, mut el_got) = (x, ElementState::default());
+                element_substep(&m, &mut varying, &law, &mut got, &mut el_got, h, 0.3, true).unwrap();
+                diff = diff.max(worst(&got, &want, &x));
+                e_diff = e_diff.max((el_got.e - el_want.e).abs() / el_want.e.abs());
+            }
+            assert!(diff < 1e-13, "{s:?}: worst relative difference {diff:e}");
+            assert!(e_diff < 4e-12, "{s:?}: worst relative difference of e {e_diff:e}");
+            assert!(varying.varying_entries() <= 2 << 6, "{} exponentials", varying.varying_entries());
+        }
     }
 }

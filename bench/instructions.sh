@@ -2,7 +2,11 @@
 # Instructions per step, counted by callgrind: a figure that does not depend
 # on the machine's load (the criterion medians of bench/run.sh do). For each
 # specimen, one 40 s closed loop of the packaged FMUs (bench/src/bin/closed_loop.rs,
-# DOB on) and one 40 s run of Plant::step alone (bench/src/bin/plant_loop.rs).
+# DOB on); one 40 s run of Plant::step alone (bench/src/bin/plant_loop.rs), fixed
+# and with steps drawn from [0.1, 0.2] ms; and the plant FMU's fmi2DoStep alone
+# from 1 s into the closed loop, fixed and with random steps (the harness
+# restores the state every 30 s of simulated time, which empties the plant's
+# caches: the count includes filling them, about 130 exponentials, each time).
 # Needs valgrind; writes target/bench/instructions.json, which
 # bench/summarize.py adds to the table.
 #
@@ -29,8 +33,12 @@ for s in none linear-6.6Hz degrading bouc-wen energy-degrading external; do
     loop=$(count "loop-$s" closed_loop "$s" dob "$steps")
     plant=$(count "plant-$s" plant_loop "$s" 40 1)
     random=$(count "random-$s" plant_loop "$s" 40 1 random)
-    echo "$s: closed loop $((loop / steps)), Plant::step $((plant / steps)), with random steps $((random / steps)) instructions per step"
-    json+="$sep\"$s\": {\"closed_loop\": $((loop / steps)), \"plant_step\": $((plant / steps)), \"plant_step_random\": $((random / steps))}"
+    dostep=$(count "dostep-$s" closed_loop "$s" dob "$steps" plant)
+    dostep_random=$(count "dostep-random-$s" closed_loop "$s" dob "$steps" plant-random)
+    echo "$s: closed loop $((loop / steps)), Plant::step $((plant / steps)), with random steps $((random / steps));" \
+        "plant fmi2DoStep $((dostep / steps)), with random steps $((dostep_random / steps)) instructions per step"
+    json+="$sep\"$s\": {\"closed_loop\": $((loop / steps)), \"plant_step\": $((plant / steps)), \"plant_step_random\": $((random / steps)),"
+    json+=" \"plant_dostep\": $((dostep / steps)), \"plant_dostep_random\": $((dostep_random / steps))}"
     sep=", "
 done
 json+="}"

@@ -138,25 +138,35 @@ def instruction_table(bench):
     now = json.loads(path.read_text())
     old_path = bench / "instructions-before.json"
     old = json.loads(old_path.read_text()) if old_path.exists() else {}
-    head = ("| Instructions per 0.2 ms step (callgrind, 40 s) | closed loop, DOB on | Plant::step "
-            "| Plant::step, h random in [0.1, 0.2] ms (target ≤ 2×) |")
-    rule = "|---|---:|---:|---:|"
+    head = ("| Instructions per 0.2 ms step (callgrind) | closed loop, DOB on | Plant::step "
+            "| Plant::step, h random in [0.1, 0.2] ms | plant fmi2DoStep | fmi2DoStep, h random (target ≤ 2×) |")
+    rule = "|---|---:|---:|---:|---:|---:|"
     if old:
         head += " closed loop before |"
         rule += "---:|"
     lines = ["", head, rule]
+
+    def against(r, fixed, target):
+        if r is None or not fixed:
+            return ""
+        mark = "" if target is None else (" ✓" if r <= target * fixed else " ✗")
+        return f"{r:,} ({r / fixed:.1f}×{mark})"
+
     for key, what in SPECIMENS:
         if key not in now:
             continue
-        r = now[key].get("plant_step_random")
-        ratio = "" if r is None else f"{r:,} ({r / now[key]['plant_step']:.1f}×{' ✓' if r <= 2 * now[key]['plant_step'] else ' ✗'})"
-        closed = f"{now[key]['closed_loop']:,}"
+        n = now[key]
+        ratio = against(n.get("plant_step_random"), n["plant_step"], None)
+        dostep = n.get("plant_dostep")
+        dostep_random = against(n.get("plant_dostep_random"), dostep, 2)
+        closed = f"{n['closed_loop']:,}"
         linear = now.get("linear-6.6Hz", {}).get("closed_loop")
         if key in ("bouc-wen", "energy-degrading") and linear:
             # The hysteretic specimens' target: at most 1.5x the linear specimen's step.
-            k = now[key]["closed_loop"] / linear
+            k = n["closed_loop"] / linear
             closed += f" ({k:.2f}× linear, target ≤ 1.5×{' ✓' if k <= 1.5 else ' ✗'})"
-        row = f"| {what} | {closed} | {now[key]['plant_step']:,} | {ratio} |"
+        row = (f"| {what} | {closed} | {n['plant_step']:,} | {ratio} "
+               f"| {'' if dostep is None else f'{dostep:,}'} | {dostep_random} |")
         if old:
             before = old.get(key, {}).get("closed_loop")
             row += f" {before:,} |" if before else " |"

@@ -133,16 +133,7 @@ fn states(c: &mut Criterion) {
 /// [0.1, 0.2] ms (a variable-step master), same state, same input.
 fn variable_step(c: &mut Criterion) {
     let mut g = c.benchmark_group("variable_step");
-    // A fixed sequence of 4096 steps, uniform in [1e-4, 2e-4] s (xorshift).
-    let mut x = 0x9E37_79B9_7F4A_7C15u64;
-    let hs: Vec<f64> = (0..4096)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            1e-4 * (1.0 + (x >> 11) as f64 / (1u64 << 53) as f64)
-        })
-        .collect();
+    let hs = bench::random_steps();
     for s in [Specimen::Linear6_6, Specimen::BoucWen, Specimen::External] {
         let mut lp = loop_at(&Scenario::new(s, true), ONE_SECOND);
         g.bench_function(BenchmarkId::new("fixed", s.name()), |b| {

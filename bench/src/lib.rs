@@ -40,6 +40,20 @@ const SIX: table_physics::LinearSpecimen = table_physics::SPECIMEN_6_6HZ;
 /// The controller's sampling period and the closed loop's communication step \[s\].
 pub const H: f64 = 2e-4;
 
+/// 4096 step sizes uniform in [0.1, 0.2] ms (xorshift), as a variable-step
+/// master's: the same sequence for every benchmark that draws steps.
+pub fn random_steps() -> Vec<f64> {
+    let mut x = 0x9E37_79B9_7F4A_7C15u64;
+    (0..4096)
+        .map(|_| {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            1e-4 * (1.0 + (x >> 11) as f64 / (1u64 << 53) as f64)
+        })
+        .collect()
+}
+
 /// Steps in the built-in reference (40 s at 0.2 ms). Long runs are cut into
 /// windows of at most this many steps, rewound with fmi2SetFMUstate, so that
 /// the reference never runs out and every step is a representative one.

@@ -20,7 +20,7 @@
 //! ‖A‖^k/k!, as the series of the free response over s does
 //! ([`crate::varying`]): the same number of terms, plus one for the factor L
 //! of h10 and h11. The recurrence amplifies rounding by about (m + k)/h_q a
-//! term, which the factor s^k (|s| ≤ h_q/128) more than undoes.
+//! term, which the factor s^k (|s| ≤ h_q/256) more than undoes.
 
 use crate::discretise::Discretisation;
 use crate::model::{mat_vec, LinearModel, Vec9};

@@ -4,7 +4,7 @@
 //! step size seen once would cost a fresh matrix exponential (about 10 µs).
 //! Here a step h is split as h = h_q + dh, where h_q is h rounded to the
 //! nearest value with [`QUANT_BITS`] mantissa bits (so a few hundred h_q
-//! cover any range of steps, each exponentiated once) and |dh| ≤ 2⁻⁷ h. The
+//! cover any range of steps, each exponentiated once) and |dh| ≤ 2⁻⁸ h. The
 //! state goes over h_q exactly, then over dh (forward or back) by the Taylor
 //! series of the held-input flow, ẋ = A x + b_v V + b_f F:
 //!
@@ -14,21 +14,23 @@
 //!
 //! summed by Horner until the next term is below 2⁻⁵⁶ of the first, with A
 //! applied through its 21 possible nonzeros only ([`crate::model::flow`]).
-//! The series converges like ν^k/k! with ν = ‖B‖₁ |dh| ≤ 0.006 at 0.2 ms (B
-//! the balanced A, whose 1-norm bounds A's spectral radius), so at most
-//! seven terms reach rounding, five on average.
+//! The series converges like ν^k/k! with ν = ‖B‖₁ |dh| ≤ 0.003 at 0.2 ms (B
+//! the balanced A, whose 1-norm bounds A's spectral radius), so at most six
+//! terms reach rounding (5.2 on average for steps uniform in [0.1, 0.2] ms).
+//! A binade's 128 quanta cost 128 exponentials once (about 1.3 ms).
 
 use crate::discretise::Discretisation;
 use crate::hermite_series::HermiteSeries;
 use crate::model::{fits_pattern, flow, mat_vec, LinearModel, Vec9};
 
 /// Mantissa bits kept in h_q.
-const QUANT_BITS: u32 = 6;
+const QUANT_BITS: u32 = 7;
 /// Series terms allowed before the exact exponential of h is used instead.
 const MAX_TERMS: usize = 24;
 /// Relative size of the last term kept.
 const CUT: f64 = 1.0 / (1u64 << 56) as f64;
-/// Binades of h kept (each up to 64 entries of 800 bytes); emptied when full.
+/// Binades of h kept (each up to 128 entries of 800 bytes, 3 kB with the
+/// Hermite series of a specimen with an element); emptied when full.
 const MAX_BINADES: usize = 16;
 
 /// h rounded to the nearest value with [`QUANT_BITS`] mantissa bits (ties
@@ -39,12 +41,14 @@ pub(crate) fn quantized(h: f64) -> f64 {
 }
 
 /// The exponentials at quantized steps, by binade (exponent bits) and the
-/// 6 mantissa bits, so a look-up is a short scan and an index; and A's
+/// mantissa bits, so a look-up is a short scan and an index; and A's
 /// nonzeros.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Varying {
     /// The quanta held, by binade.
     binades: Vec<(u64, Vec<Option<Quantum>>)>,
+    /// The binade of the last look-up, tried first.
+    last: usize,
     /// A's nonzeros fit [`crate::model::flow`]'s pattern (checked once).
     sparse: Option<bool>,
 }
@@ -95,13 +99,16 @@ impl Varying {
     /// series will follow. `None` when dh is too long for the series (a step
     /// far above the 0.2 ms internal step). `hermite`: the split carries the
     /// series of the Hermite weights too.
+    #[inline]
     pub fn split(&mut self, m: &LinearModel, norm1: f64, h: f64, hermite: bool) -> Option<Split<'_>> {
         let hq = quantized(h);
         let dh = h - hq;
         let terms = terms(norm1 * dh.abs())?;
         let (binade, slot) =
             (hq.to_bits() >> 52, ((hq.to_bits() >> (52 - QUANT_BITS)) & ((1 << QUANT_BITS) - 1)) as usize);
-        let b = match self.binades.iter().position(|(k, _)| *k == binade) {
+        let b = match (self.binades.get(self.last).filter(|(k, _)| *k == binade).map(|_| self.last))
+            .or_else(|| self.binades.iter().position(|(k, _)| *k == binade))
+        {
             Some(b) => b,
             None => {
                 if self.binades.len() >= MAX_BINADES {
@@ -111,6 +118,7 @@ impl Varying {
                 self.binades.len() - 1
             }
         };
+        self.last = b;
         let sparse = *self.sparse.get_or_insert_with(|| fits_pattern(&m.a));
         let q = self.binades[b].1[slot].get_or_insert_with(|| Quantum { d: Discretisation::new(m, hq), hermite: None });
         if hermite && q.hermite.is_none() {
@@ -134,11 +142,23 @@ impl Varying {
     pub fn step(&mut self, m: &LinearModel, norm1: f64, h: f64, x: &Vec9, v: f64, f: f64) -> Option<Vec9> {
         let s = self.split(m, norm1, h, false)?;
         let e = s.d;
-        let x1 = mat_vec(&e.phi, x) + e.g_v * v + e.g_f * f;
+        // Without an extra force (every specimen but an external one) its
+        // terms are left out: adding zeros would change nothing but the cost.
+        let mut x1 = mat_vec(&e.phi, x) + e.g_v * v;
+        if f != 0.0 {
+            x1.axpy(f, &e.g_f, 1.0);
+        }
         if s.dh == 0.0 {
             return Some(x1);
         }
-        Some(extend(&x1, s.dh, s.terms, |y| s.a(m, y), |y| s.a(m, y) + m.b_v * v + m.b_f * f))
+        let rate = |y: &Vec9| {
+            let mut r = s.a(m, y) + m.b_v * v;
+            if f != 0.0 {
+                r.axpy(f, &m.b_f, 1.0);
+            }
+            r
+        };
+        Some(extend(&x1, s.dh, s.terms, |y| s.a(m, y), rate))
     }
 }
 
@@ -159,20 +179,26 @@ pub(crate) fn extend(
     x1 + y * dh
 }
 
-/// Terms of the series for ν = ‖B‖₁ dh, or `None` past [`MAX_TERMS`].
+/// Terms of the series for ν = ‖B‖₁ dh, or `None` past [`MAX_TERMS`]: the
+/// fewest k with ν^k/k! ≤ [`CUT`], from the largest ν each k serves.
+#[inline]
 pub(crate) fn terms(nu: f64) -> Option<usize> {
-    if !(nu.is_finite() && nu >= 0.0) {
+    static MOST: std::sync::OnceLock<[f64; MAX_TERMS + 1]> = std::sync::OnceLock::new();
+    let most = MOST.get_or_init(|| {
+        let mut factorial = 1.0;
+        std::array::from_fn(|k| {
+            factorial *= k.max(1) as f64;
+            if k == 0 {
+                0.0
+            } else {
+                (CUT * factorial).powf(1.0 / k as f64)
+            }
+        })
+    });
+    if nu.is_nan() || nu < 0.0 {
         return None;
     }
-    let (mut k, mut term) = (1, nu);
-    while term > CUT {
-        k += 1;
-        term *= nu / k as f64;
-        if k > MAX_TERMS {
-            return None;
-        }
-    }
-    Some(k)
+    (1..=MAX_TERMS).find(|&k| nu <= most[k])
 }
 
 #[cfg(test)]
@@ -233,6 +259,27 @@ mod tests {
                 assert!((sparse[i] - dense[i]).abs() <= 4.0 * f64::EPSILON * scale, "{s:?} row {i}");
             }
         }
+    }
+
+    /// `terms` is the fewest k with ν^k/k! ≤ CUT (to the rounding of the
+    /// k-th root that sets each bound), over the range the steps need.
+    #[test]
+    fn terms_are_the_fewest_that_reach_the_cut() {
+        let term = |nu: f64, k: usize| (1..=k).fold(1.0, |t, j| t * nu / j as f64);
+        for e in 0..400 {
+            let nu = 1e-9 * 1.05f64.powi(e);
+            match terms(nu) {
+                Some(k) => {
+                    assert!(term(nu, k) <= CUT * (1.0 + 1e-12), "ν = {nu:e}: {k} terms are too few");
+                    assert!(
+                        k == 1 || term(nu, k - 1) > CUT * (1.0 - 1e-12),
+                        "ν = {nu:e}: {k} terms are more than needed"
+                    );
+                }
+                None => assert!(term(nu, MAX_TERMS) > CUT * (1.0 - 1e-12), "ν = {nu:e} refused"),
+            }
+        }
+        assert_eq!((terms(f64::NAN), terms(-1e-3), terms(f64::INFINITY)), (None, None, None));
     }
 
     /// The nearest quantum is within half a quantum, 2^-(QUANT_BITS+1) of h.

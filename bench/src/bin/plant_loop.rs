@@ -13,7 +13,7 @@
 //! recorded closed loop ([`bench::record`], DOB on), so every step sees what
 //! it sees in a real run. Prints the wall time per step of the fastest pass.
 
-use bench::{plant, record, Specimen, H};
+use bench::{plant, random_steps, record, Specimen, H};
 use std::time::{Duration, Instant};
 use table_physics::Plant;
 
@@ -30,19 +30,6 @@ fn steps(p: &mut Plant, commands: &[f64], hs: Option<&[f64]>) -> f64 {
         };
     }
     sum
-}
-
-/// 4096 step sizes uniform in [0.1, 0.2] ms (xorshift), as a variable-step master's.
-fn random_steps() -> Vec<f64> {
-    let mut x = 0x9E37_79B9_7F4A_7C15u64;
-    (0..4096)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            1e-4 * (1.0 + (x >> 11) as f64 / (1u64 << 53) as f64)
-        })
-        .collect()
 }
 
 fn main() -> Result<(), String> {

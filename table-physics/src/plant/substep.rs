@@ -260,7 +260,7 @@ fn degrading_substep(m: &LinearModel, d: &Discretisation, dh: f64, s: &Specimen,
 
 /// A degrading specimen's sub-step `h` whose length differs from the last:
 /// exact over the quantized h_q ([`crate::varying`]), whose exponentials
-/// recur, then over dh = h − h_q (|dh| ≤ h/128) by the series of the flow
+/// recur, then over dh = h − h_q (|dh| ≤ h/256) by the series of the flow
 /// with the stiffness change held at its value at the end of h_q. Holding it
 /// errs by about ½ dh² K̇_b/M_b relative (below 1e-10 in the paper's window);
 /// the series is otherwise cut at rounding. The canonical exponential of h
@@ -377,7 +377,7 @@ mod tests {
 
     /// Before, across, inside and after the window, the two paths differ by
     /// the change of the Hermite interpolant's error with the interval length
-    /// (h_q against h, |dh| ≤ h/128): a small fraction of that error.
+    /// (h_q against h, |dh| ≤ h/256): a small fraction of that error.
     #[test]
     fn a_degrading_varying_step_is_the_fixed_step_one() {
         let s = crate::DEGRADING_SCENARIO;
@@ -399,7 +399,7 @@ mod tests {
         }
         assert!(diff < 3e-10, "worst relative difference {diff:e}");
         let entries: usize = varying.varying_entries();
-        assert!(entries <= 2 << 6, "{entries} exponentials for 350 steps in [0.1, 0.2] ms");
+        assert!(entries <= 2 << 7, "{entries} exponentials for 350 steps in [0.1, 0.2] ms");
     }
 
     /// A Bouc–Wen (and an energy-damage) sub-step whose length differs from
@@ -442,7 +442,7 @@ mod tests {
             }
             assert!(diff < 1e-13, "{s:?}: worst relative difference {diff:e}");
             assert!(e_diff < 4e-12, "{s:?}: worst relative difference of e {e_diff:e}");
-            assert!(varying.varying_entries() <= 2 << 6, "{} exponentials", varying.varying_entries());
+            assert!(varying.varying_entries() <= 2 << 7, "{} exponentials", varying.varying_entries());
         }
     }
 }

@@ -36,7 +36,7 @@ pub use fmu::{is_real, packaged_fmu, target_dir, workspace_root, Fmu};
 pub use instance::{Instance, InstantiateArgs};
 pub use logger::{callbacks, orphan_messages, LogSink, Message};
 pub use raw::instantiate_raw;
-pub use runs::{fresh_run, input_signal, input_value, table_motion, H};
+pub use runs::{fresh_run, input_signal, input_value, started, table_motion, H};
 pub use state::FmuState;
 pub use support::{long, vm_rss_kb, within};
 

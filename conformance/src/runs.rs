@@ -102,3 +102,20 @@ pub fn fresh_run(fmu: &'static Fmu, steps: u64) -> Vec<u64> {
     i.init_quick();
     i.drive(steps)
 }
+
+/// An initialized instance of `fmu` started at `start`, with `reals` and
+/// `ints` (by name) set in initialization mode.
+pub fn started(fmu: &'static Fmu, name: &str, start: f64, reals: &[(&str, f64)], ints: &[(&str, i32)]) -> Instance {
+    let mut i = Instance::new(fmu, name);
+    assert_eq!(i.setup_experiment(None, start, None), OK, "{}", i.last());
+    assert_eq!(i.enter_initialization_mode(), OK, "{}", i.last());
+    for &(n, x) in ints {
+        assert_eq!(i.set_integer(fmu.vr(n), x), OK, "{n} = {x}: {}", i.last());
+    }
+    for &(n, x) in reals {
+        assert_eq!(i.set_real(fmu.vr(n), x), OK, "{n} = {x}: {}", i.last());
+    }
+    assert_eq!(i.exit_initialization_mode(), OK, "{}", i.last());
+    i.time = start;
+    i
+}

@@ -6,17 +6,11 @@
 
 use conformance::*;
 
-/// Steps uniform in [0.1, 0.2] ms (xorshift), as a variable-step master's.
+/// Steps spread uniformly over [0.1, 0.2] ms, each unlike the last: the
+/// additive recurrence of the golden ratio (h_k = 0.1 ms (1 + frac(k φ))).
 fn step_sizes(n: usize) -> Vec<f64> {
-    let mut x = 0x2545_F491_4F6C_DD1Du64;
-    (0..n)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            1e-4 * (1.0 + (x >> 11) as f64 / (1u64 << 53) as f64)
-        })
-        .collect()
+    let phi = (1.0 + 5f64.sqrt()) / 2.0;
+    (1..=n).map(|k| 1e-4 * (1.0 + (k as f64 * phi).fract())).collect()
 }
 
 /// Steps `i` by each of `hs` with the FMU's standard inputs set first;

@@ -109,40 +109,29 @@ impl System<1> for PlantSystem<'_> {
                 dh,
             };
         }
-        if let Some((_, s)) = self.varying.as_ref().filter(|(l, _)| *l == len) {
-            // A varying sub-step: exact over h_q, then the series over dh, for
-            // the free response and for the Hermite weights.
-            if let Some([h00, h10, h01, h11]) = s.hermite() {
-                let mut y = mat_vec(&s.d.phi, x0) + s.d.g_v * v;
-                if s.dh != 0.0 {
-                    y = extend(&y, s.dh, s.terms, |y| s.a(m, y), |y| s.a(m, y) + m.b_v * v);
-                }
-                y.axpy(f0, &h00, 1.0);
-                y.axpy(fd0, &h10, 1.0);
-                return PlantPiece {
-                    base: kin(Projection::of(m, &y), b_v),
-                    p01: kin(Projection::of(m, &h01), b_f),
-                    p11: kin(Projection::of(m, &h11), 0.0),
-                    y,
-                    h01,
-                    h11,
-                    dh: 0.0,
-                };
+        // A varying sub-step: exact over h_q, then the series over dh, for
+        // the free response and for the Hermite weights.
+        let varying = self.varying.as_ref().filter(|(l, _)| *l == len).and_then(|(_, s)| {
+            let weights = s.hermite()?;
+            let mut y = mat_vec(&s.d.phi, x0) + s.d.g_v * v;
+            if s.dh != 0.0 {
+                y = extend(&y, s.dh, s.terms, |y| s.a(m, y), |y| s.a(m, y) + m.b_v * v);
             }
-        }
+            Some((y, weights))
+        });
         // Pieces cut at a sign change have lengths that never recur: they are
         // computed on their own (by Taylor series where short enough, see
         // `taylor`) and not cached. (Were they cached they would evict the
         // sub-step's entry, and a restored plant, whose cache starts empty,
         // would rebuild it from a step length that differs in the last bit:
         // no longer bit for bit.)
-        let (mut y, h00, h10, h01, h11) = match self.balanced.piece(x0, v, len) {
-            Some(p) => (p.y, p.h00, p.h10, p.h01, p.h11),
+        let (mut y, [h00, h10, h01, h11]) = varying.unwrap_or_else(|| match self.balanced.piece(x0, v, len) {
+            Some(p) => (p.y, [p.h00, p.h10, p.h01, p.h11]),
             None => {
                 let d = Discretisation::new(m, len);
-                (mat_vec(&d.phi, x0) + d.g_v * v, d.h00, d.h10, d.h01, d.h11)
+                (mat_vec(&d.phi, x0) + d.g_v * v, [d.h00, d.h10, d.h01, d.h11])
             }
-        };
+        });
         y.axpy(f0, &h00, 1.0);
         y.axpy(fd0, &h10, 1.0);
         PlantPiece {

@@ -2,7 +2,10 @@
 # Instructions per step, counted by callgrind: a figure that does not depend
 # on the machine's load (the criterion medians of bench/run.sh do). For each
 # specimen, one 40 s closed loop of the packaged FMUs (bench/src/bin/closed_loop.rs,
-# DOB on) and one 40 s run of Plant::step alone (bench/src/bin/plant_loop.rs).
+# DOB on) and one 40 s run of Plant::step alone (bench/src/bin/plant_loop.rs);
+# for the Specimen FMU's ten-storey building, ShearBuilding::step alone
+# (bench/src/bin/building_loop.rs), linear over 40 s, Bouc–Wen over 4 s (its
+# steps cut at velocity reversals cost an exponential each).
 # Needs valgrind; writes target/bench/instructions.json, which
 # bench/summarize.py adds to the table.
 #
@@ -12,7 +15,7 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 command -v valgrind >/dev/null || { echo "bench/instructions.sh: valgrind not found; skipped" >&2; exit 0; }
 target=$(cargo metadata --format-version 1 --no-deps | python3 -c 'import json,sys; print(json.load(sys.stdin)["target_directory"])')
-cargo build --profile profiling -p bench --bin closed_loop --bin plant_loop
+cargo build --profile profiling -p bench --bin closed_loop --bin plant_loop --bin building_loop
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 steps=200000
@@ -32,6 +35,14 @@ for s in none linear-6.6Hz degrading bouc-wen energy-degrading external; do
     echo "$s: closed loop $((loop / steps)), Plant::step $((plant / steps)), with random steps $((random / steps)) instructions per step"
     json+="$sep\"$s\": {\"closed_loop\": $((loop / steps)), \"plant_step\": $((plant / steps)), \"plant_step_random\": $((random / steps))}"
     sep=", "
+done
+for s in linear bouc-wen; do
+    seconds=$([ "$s" = linear ] && echo 40 || echo 4)
+    n=$((seconds * 5000))
+    fixed=$(count "building-$s" building_loop "$s" "$seconds" 1)
+    random=$(count "building-random-$s" building_loop "$s" "$seconds" 1 random)
+    echo "building, $s storeys: ShearBuilding::step $((fixed / n)), with random steps $((random / n)) instructions per step"
+    json+="$sep\"building-$s\": {\"building_step\": $((fixed / n)), \"building_step_random\": $((random / n))}"
 done
 json+="}"
 mkdir -p "$target/bench"

@@ -130,6 +130,14 @@ SPECIMENS = [
 ]
 
 
+# The Specimen FMU's building alone (bench/src/bin/building_loop.rs): its
+# ShearBuilding::step in the Plant::step columns.
+BUILDINGS = [
+    ("building-linear", "Specimen.fmu building, 10 linear storeys (ShearBuilding::step, 40 s)"),
+    ("building-bouc-wen", "Specimen.fmu building, 10 Bouc–Wen storeys (ShearBuilding::step, 4 s)"),
+]
+
+
 def instruction_table(bench):
     """The callgrind counts as a second table (empty if not measured)."""
     path = bench / "instructions.json"
@@ -161,6 +169,12 @@ def instruction_table(bench):
             before = old.get(key, {}).get("closed_loop")
             row += f" {before:,} |" if before else " |"
         lines.append(row)
+    for key, what in BUILDINGS:
+        if key not in now:
+            continue
+        fixed, r = now[key]["building_step"], now[key]["building_step_random"]
+        ratio = f"{r:,} ({r / fixed:.1f}×{' ✓' if r <= 2 * fixed else ' ✗'})"
+        lines.append(f"| {what} | | {fixed:,} | {ratio} |" + (" |" if old else ""))
     return lines
 
 

@@ -2,7 +2,8 @@
 //!
 //! A specimen with an element (Bouc–Wen, energy damage) needs, for a step h,
 //! the weights h00, h10, h01, h11 of [`crate::discretise::Discretisation`]
-//! besides the free response. A varying step h = h_q + s has the exponential
+//! besides the free response; so does each Bouc–Wen storey of the building
+//! (`building/varying.rs`), with its own force input b_f. A varying step h = h_q + s has the exponential
 //! of its quantum h_q ([`crate::varying`]); the weights at h are Taylor
 //! polynomials in s whose coefficients depend on h_q alone, so they are
 //! computed once per quantum and a step sums them.
@@ -22,35 +23,45 @@
 //! of h10 and h11. The recurrence amplifies rounding by about (m + k)/h_q a
 //! term, which the factor s^k (|s| ≤ h_q/128) more than undoes.
 
-use crate::discretise::Discretisation;
-use crate::model::{mat_vec, LinearModel, Vec9};
+use nalgebra::SVector;
 
-/// The weights (h00, h10, h01, h11) at h_q + s as polynomials in s.
+/// The weights (h00, h10, h01, h11) at h_q + s as polynomials in s, for a
+/// linear system of `D` states.
 #[derive(Clone, Debug)]
-pub(crate) struct HermiteSeries {
+pub(crate) struct HermiteSeries<const D: usize> {
     /// `coef[k]`: the coefficients of s^k, in the order of the weights.
-    coef: Vec<[Vec9; 4]>,
+    coef: Vec<[SVector<f64, D>; 4]>,
 }
 
-impl HermiteSeries {
-    /// The series of the weights about `d.h`, to `terms` coefficients after
-    /// the constant one (the weights of `d` itself).
-    pub fn new(m: &LinearModel, d: &Discretisation, terms: usize) -> HermiteSeries {
-        let l0 = d.h;
+impl<const D: usize> HermiteSeries<D> {
+    /// The series of the weights about `l0` = h_q, to `terms` coefficients
+    /// after the constant one: the `weights` (h00, h10, h01, h11) at h_q
+    /// themselves, `w0` = ∫₀^h_q e^{Aτ} dτ b_f, the force's input vector
+    /// `b_f` and the action of A.
+    pub fn new(
+        weights: [SVector<f64, D>; 4],
+        w0: &SVector<f64, D>,
+        l0: f64,
+        b_f: &SVector<f64, D>,
+        a: impl Fn(&SVector<f64, D>) -> SVector<f64, D>,
+        terms: usize,
+    ) -> HermiteSeries<D> {
+        type V<const D: usize> = SVector<f64, D>;
+        let [h00, h10, h01, h11] = weights;
         // w_m(h_q) from the weights (see the module's combinations).
-        let (u10, u11) = (d.h10 / l0, d.h11 / l0);
-        let w_at_l0 = [d.g_f, u10 + d.h01 + u11, d.h01 + u11 * 2.0, d.h01 + u11 * 3.0];
+        let (u10, u11) = (h10 / l0, h11 / l0);
+        let w_at_l0 = [*w0, u10 + h01 + u11, h01 + u11 * 2.0, h01 + u11 * 3.0];
         // Coefficients k = 0..=terms of each w_m.
-        let w: [Vec<Vec9>; 4] = std::array::from_fn(|mi| {
+        let w: [Vec<V<D>>; 4] = std::array::from_fn(|mi| {
             let mf = mi as f64;
             let mut c = vec![w_at_l0[mi]];
-            let mut a_prev = Vec9::zeros();
+            let mut a_prev = V::<D>::zeros();
             for k in 0..terms {
-                let a_k = mat_vec(&m.a, &c[k]);
+                let a_k = a(&c[k]);
                 let mut next = a_k * l0 + a_prev - c[k] * (mf + k as f64);
                 match k {
-                    0 => next += m.b_f * l0,
-                    1 => next += m.b_f,
+                    0 => next += b_f * l0,
+                    1 => next += b_f,
                     _ => {}
                 }
                 c.push(next / (l0 * (k + 1) as f64));
@@ -60,7 +71,7 @@ impl HermiteSeries {
         });
         // h10 and h11 carry a factor L = h_q + s: coefficient k is
         // h_q p_k + p_(k−1).
-        let times_l = |p: &dyn Fn(usize) -> Vec9, k: usize| {
+        let times_l = |p: &dyn Fn(usize) -> V<D>, k: usize| {
             if k == 0 {
                 p(0) * l0
             } else {
@@ -72,7 +83,7 @@ impl HermiteSeries {
         let higher = (1..=terms).map(|k| {
             [w[0][k] - w[2][k] * 3.0 + w[3][k] * 2.0, times_l(&p10, k), w[2][k] * 3.0 - w[3][k] * 2.0, times_l(&p11, k)]
         });
-        HermiteSeries { coef: std::iter::once([d.h00, d.h10, d.h01, d.h11]).chain(higher).collect() }
+        HermiteSeries { coef: std::iter::once([h00, h10, h01, h11]).chain(higher).collect() }
     }
 
     /// Coefficients held after the constant one.
@@ -82,7 +93,7 @@ impl HermiteSeries {
 
     /// The weights (h00, h10, h01, h11) at h_q + `s`, summed by Horner over
     /// `terms` coefficients after the constant one (at most [`Self::terms`]).
-    pub fn at(&self, s: f64, terms: usize) -> [Vec9; 4] {
+    pub fn at(&self, s: f64, terms: usize) -> [SVector<f64, D>; 4] {
         let mut acc = self.coef[terms];
         for k in (0..terms).rev() {
             let c = &self.coef[k];
@@ -97,6 +108,8 @@ impl HermiteSeries {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::discretise::Discretisation;
+    use crate::model::{mat_vec, LinearModel};
     use crate::varying::quantized;
 
     /// The weights at h = h_q + s from the series equal those of the
@@ -115,7 +128,9 @@ mod tests {
         for k in 0..100 {
             let h = 1.2e-4 + 0.8e-4 * k as f64 / 99.0 * 0.999;
             let hq = quantized(h);
-            let series = HermiteSeries::new(&m, &Discretisation::new(&m, hq), 10);
+            let dq = Discretisation::new(&m, hq);
+            let weights = [dq.h00, dq.h10, dq.h01, dq.h11];
+            let series = HermiteSeries::new(weights, &dq.g_f, hq, &m.b_f, |y| mat_vec(&m.a, y), 10);
             let got = series.at(h - hq, 10);
             let d = Discretisation::new(&m, h);
             for (g, want) in got.iter().zip([d.h00, d.h10, d.h01, d.h11]) {

@@ -20,7 +20,8 @@
 
 use crate::discretise::Discretisation;
 use crate::hermite_series::HermiteSeries;
-use crate::model::{fits_pattern, flow, mat_vec, LinearModel, Vec9};
+use crate::model::{fits_pattern, flow, mat_vec, LinearModel, Vec9, N};
+use nalgebra::SVector;
 
 /// Mantissa bits kept in h_q.
 const QUANT_BITS: u32 = 6;
@@ -38,13 +39,51 @@ pub(crate) fn quantized(h: f64) -> f64 {
     f64::from_bits(((h.to_bits() + (1u64 << (low - 1))) >> low) << low)
 }
 
-/// The exponentials at quantized steps, by binade (exponent bits) and the
-/// 6 mantissa bits, so a look-up is a short scan and an index; and A's
-/// nonzeros.
+/// What is held per quantized step h_q, by binade (exponent bits) and the
+/// [`QUANT_BITS`] mantissa bits, so a look-up is a short scan and an index.
+/// At most `MAX` binades are held; a new one past them empties the table
+/// (what an entry holds depends on h_q alone, so emptying changes no bits).
+#[derive(Clone, Debug)]
+pub(crate) struct Quanta<T, const MAX: usize> {
+    binades: Vec<(u64, Vec<Option<T>>)>,
+}
+
+impl<T, const MAX: usize> Default for Quanta<T, MAX> {
+    fn default() -> Self {
+        Quanta { binades: Vec::new() }
+    }
+}
+
+impl<T, const MAX: usize> Quanta<T, MAX> {
+    /// The slot of the quantized step `hq` (empty when not yet made).
+    pub fn slot(&mut self, hq: f64) -> &mut Option<T> {
+        let (binade, slot) =
+            (hq.to_bits() >> 52, ((hq.to_bits() >> (52 - QUANT_BITS)) & ((1 << QUANT_BITS) - 1)) as usize);
+        let b = match self.binades.iter().position(|(k, _)| *k == binade) {
+            Some(b) => b,
+            None => {
+                if self.binades.len() >= MAX {
+                    self.binades.clear();
+                }
+                self.binades.push((binade, (0..1 << QUANT_BITS).map(|_| None).collect()));
+                self.binades.len() - 1
+            }
+        };
+        &mut self.binades[b].1[slot]
+    }
+
+    /// The entries held.
+    #[cfg(test)]
+    pub fn entries(&self) -> usize {
+        self.binades.iter().map(|(_, e)| e.iter().flatten().count()).sum()
+    }
+}
+
+/// The exponentials at quantized steps, and A's nonzeros.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Varying {
-    /// The quanta held, by binade.
-    binades: Vec<(u64, Vec<Option<Quantum>>)>,
+    /// The quanta held.
+    quanta: Quanta<Quantum, MAX_BINADES>,
     /// A's nonzeros fit [`crate::model::flow`]'s pattern (checked once).
     sparse: Option<bool>,
 }
@@ -55,7 +94,7 @@ pub(crate) struct Varying {
 #[derive(Clone, Debug)]
 struct Quantum {
     d: Discretisation,
-    hermite: Option<HermiteSeries>,
+    hermite: Option<HermiteSeries<N>>,
 }
 
 /// A step h split as h_q + dh: the exact discretisation at h_q, dh, and how
@@ -66,7 +105,7 @@ pub(crate) struct Split<'a> {
     pub terms: usize,
     /// The Hermite weights' series about h_q, when asked for and the step
     /// is short enough for it.
-    hermite: Option<&'a HermiteSeries>,
+    hermite: Option<&'a HermiteSeries<N>>,
     /// A's nonzeros fit [`flow`]'s pattern.
     sparse: bool,
 }
@@ -99,25 +138,14 @@ impl Varying {
         let hq = quantized(h);
         let dh = h - hq;
         let terms = terms(norm1 * dh.abs())?;
-        let (binade, slot) =
-            (hq.to_bits() >> 52, ((hq.to_bits() >> (52 - QUANT_BITS)) & ((1 << QUANT_BITS) - 1)) as usize);
-        let b = match self.binades.iter().position(|(k, _)| *k == binade) {
-            Some(b) => b,
-            None => {
-                if self.binades.len() >= MAX_BINADES {
-                    self.binades.clear();
-                }
-                self.binades.push((binade, vec![None; 1 << QUANT_BITS]));
-                self.binades.len() - 1
-            }
-        };
         let sparse = *self.sparse.get_or_insert_with(|| fits_pattern(&m.a));
-        let q = self.binades[b].1[slot].get_or_insert_with(|| Quantum { d: Discretisation::new(m, hq), hermite: None });
+        let q = self.quanta.slot(hq).get_or_insert_with(|| Quantum { d: Discretisation::new(m, hq), hermite: None });
         if hermite && q.hermite.is_none() {
-            // Enough terms for any dh of this quantum (at most half a quantum,
-            // 2^-(QUANT_BITS+1) h_q), and one for the factor L.
-            let most = norm1 * hq / f64::from(1u32 << (QUANT_BITS + 1));
-            q.hermite = self::terms(most).map(|k| HermiteSeries::new(m, &q.d, k + 2));
+            let d = &q.d;
+            q.hermite = series_terms(norm1, hq).map(|k| {
+                let weights = [d.h00, d.h10, d.h01, d.h11];
+                HermiteSeries::new(weights, &d.g_f, d.h, &m.b_f, |y| mat_vec(&m.a, y), k)
+            });
         }
         Some(Split { d: &q.d, dh, terms, hermite: q.hermite.as_ref().filter(|_| hermite), sparse })
     }
@@ -125,7 +153,7 @@ impl Varying {
     /// The exponentials held.
     #[cfg(test)]
     pub fn entries(&self) -> usize {
-        self.binades.iter().map(|(_, e)| e.iter().flatten().count()).sum()
+        self.quanta.entries()
     }
 
     /// The state after a step `h` from `x` with the command `v` and the extra
@@ -144,19 +172,27 @@ impl Varying {
 
 /// `x1` carried over `dh` along ẏ = rate(y), whose linear part is `a`:
 /// x1 + Σ_{k≥1} dh^k/k! a^(k−1)(rate(x1)), summed by Horner over `terms` terms.
-pub(crate) fn extend(
-    x1: &Vec9,
+pub(crate) fn extend<const D: usize>(
+    x1: &SVector<f64, D>,
     dh: f64,
     terms: usize,
-    a: impl Fn(&Vec9) -> Vec9,
-    rate: impl Fn(&Vec9) -> Vec9,
-) -> Vec9 {
+    a: impl Fn(&SVector<f64, D>) -> SVector<f64, D>,
+    rate: impl Fn(&SVector<f64, D>) -> SVector<f64, D>,
+) -> SVector<f64, D> {
     let w = rate(x1);
     let mut y = w;
     for k in (2..=terms).rev() {
         y = w + a(&y) * (dh / k as f64);
     }
     x1 + y * dh
+}
+
+/// Coefficients of the Hermite weights' series about a quantum `hq`
+/// ([`HermiteSeries`]): enough terms for any dh of it (at most half a
+/// quantum, 2^-(QUANT_BITS+1) h_q), and one for the factor L; `norm1` bounds
+/// the spectral radius of A.
+pub(crate) fn series_terms(norm1: f64, hq: f64) -> Option<usize> {
+    terms(norm1 * hq / f64::from(1u32 << (QUANT_BITS + 1))).map(|k| k + 2)
 }
 
 /// Terms of the series for ν = ‖B‖₁ dh, or `None` past [`MAX_TERMS`].
@@ -178,7 +214,7 @@ pub(crate) fn terms(nu: f64) -> Option<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::{LinearModel, N};
+    use crate::model::LinearModel;
 
     /// A step of h by the split equals the exponential of h itself to
     /// rounding: the series is cut at 2⁻⁵⁶ of its first term, and the
@@ -201,7 +237,7 @@ mod tests {
             }
         }
         assert!(worst < 1e-13, "worst relative difference {worst:e}");
-        let entries: usize = v.binades.iter().map(|(_, e)| e.iter().flatten().count()).sum();
+        let entries = v.entries();
         assert!(entries <= 2 << QUANT_BITS, "{entries} entries for steps in two binades");
     }
 

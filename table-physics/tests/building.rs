@@ -266,3 +266,34 @@ fn restored_building_continues_bit_for_bit() {
     let (m, _) = run[run.len() - 1];
     assert_eq!(a.outputs(m), copy.unwrap().outputs(m));
 }
+
+/// With a variable-step master (h uniform in [0.1, 0.2] ms), whose steps
+/// take the quantized exponentials and their series, a deserialized
+/// building (no quanta, no cached discretisation) continues bit for bit: the
+/// last step is state, and the quanta depend on the step length alone.
+#[test]
+fn restored_building_continues_bit_for_bit_with_varying_steps() {
+    let law = Some(BoucWen { alpha: 0.1, yield_displacement: 2.5e-4, beta: 0.5, gamma: 0.5, n: 1.0 });
+    let b = Building {
+        storeys: vec![Storey { hysteresis: law, ..STOREY_6_6HZ }, Storey { hysteresis: None, ..STOREY_6_6HZ }],
+    };
+    let run = plant_run(3000);
+    let mut a = ShearBuilding::new(&b, 0.0, run[0].0).unwrap();
+    let (mut t, mut x) = (0.0_f64, 0x9E37_79B9_7F4A_7C15u64);
+    let mut copy: Option<ShearBuilding> = None;
+    for (k, (m, _)) in run.iter().enumerate() {
+        if k == 1500 {
+            copy = Some(postcard::from_bytes(&postcard::to_stdvec(&a).unwrap()).unwrap());
+        }
+        x ^= x << 13;
+        x ^= x >> 7;
+        x ^= x << 17;
+        let h = 1e-4 * (1.0 + (x >> 11) as f64 / (1u64 << 53) as f64);
+        a.step(t, h, *m).unwrap();
+        if let Some(c) = copy.as_mut() {
+            c.step(t, h, *m).unwrap();
+            assert_eq!(a.outputs(*m), c.outputs(*m), "step {k}");
+        }
+        t += h;
+    }
+}

@@ -33,95 +33,21 @@
 //! the communication point itself, so D depends directly on the table's
 //! displacement and velocity.
 
-use crate::element::bouc_wen::BoucWen;
+use crate::discretise::canonical;
 use crate::element::{self, ElementState};
-use crate::param_error::{check, ParamError, Requirement};
 use crate::params::{finite, positive};
-use crate::specimen::SPECIMEN_6_6HZ;
 use serde::{Deserialize, Serialize};
 use step::{BuildingModel, BuildingSystem, StepCache};
 
+pub use config::{Building, Storey, STOREY_6_6HZ};
+
+mod config;
+mod disc;
 mod step;
+mod varying;
 
 /// Largest number of storeys.
 pub const MAX_STOREYS: usize = 10;
-
-/// One storey: the floor above it, and the columns (spring and damper)
-/// between that floor and the one below.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Storey {
-    /// m_i \[kg\]: mass of the floor above the storey.
-    pub mass: f64,
-    /// k_i \[N/m\]: storey stiffness (initial, for Bouc–Wen).
-    pub stiffness: f64,
-    /// c_i \[N·s/m\]: storey damping.
-    pub damping: f64,
-    /// The storey's hysteresis, or `None` for a linear storey.
-    pub hysteresis: Option<BoucWen>,
-}
-
-/// The paper's 6.6 Hz specimen as one storey: M_b = 590 kg, K_b = 1e6 N/m,
-/// C_b = 48.71 N·s/m (Table 1, specimen 2, as docs/paper-reading.md#k_b reads it).
-pub const STOREY_6_6HZ: Storey =
-    Storey { mass: SPECIMEN_6_6HZ.m_b, stiffness: SPECIMEN_6_6HZ.k_b, damping: SPECIMEN_6_6HZ.c_b, hysteresis: None };
-
-/// The building: its storeys from the table up.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Building {
-    /// Storeys 1..N, N ≤ [`MAX_STOREYS`].
-    pub storeys: Vec<Storey>,
-}
-
-impl Building {
-    /// N identical storeys.
-    pub fn uniform(n: usize, storey: Storey) -> Building {
-        Building { storeys: vec![storey; n] }
-    }
-
-    /// Checks the parameters. Errors name the FMU variable of the storey
-    /// (`m_3`, `k_3`, `c_3`, `yield_drift_3`, `bouc_wen_*`).
-    pub fn validate(&self) -> Result<(), ParamError> {
-        let n = self.storeys.len();
-        check("storeys", n as f64, "", Requirement::Count(1, MAX_STOREYS))?;
-        for (i, s) in self.storeys.iter().enumerate() {
-            let storey = |field, value, unit, req| {
-                check(field, value, unit, req).map_err(|e| ParamError { index: Some(i + 1), ..e })
-            };
-            storey("m", s.mass, "kg", Requirement::Positive)?;
-            storey("k", s.stiffness, "N/m", Requirement::Positive)?;
-            storey("c", s.damping, "N.s/m", Requirement::NonNegative)?;
-            if let Some(law) = &s.hysteresis {
-                storey("yield_drift", law.yield_displacement, "m", Requirement::Positive)?;
-                law.validate()?;
-            }
-        }
-        Ok(())
-    }
-
-    /// Undamped natural frequencies \[Hz\] on a fixed base, ascending: the
-    /// eigenvalues of M^(−1/2) K M^(−1/2).
-    pub fn mode_frequencies(&self) -> Vec<f64> {
-        let n = self.storeys.len();
-        let s = &self.storeys;
-        let k_at = |i: usize| if i < n { s[i].stiffness } else { 0.0 };
-        let km = nalgebra::DMatrix::from_fn(n, n, |i, j| {
-            let k = if i == j {
-                k_at(i) + k_at(i + 1)
-            } else if j == i + 1 {
-                -k_at(j)
-            } else if i == j + 1 {
-                -k_at(i)
-            } else {
-                0.0
-            };
-            k / (s[i].mass * s[j].mass).sqrt()
-        });
-        let mut w: Vec<f64> =
-            km.symmetric_eigenvalues().iter().map(|l| l.max(0.0).sqrt() / std::f64::consts::TAU).collect();
-        w.sort_by(f64::total_cmp);
-        w
-    }
-}
 
 /// The table's motion at a communication point.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -171,6 +97,11 @@ pub struct ShearBuilding {
     el: [ElementState; MAX_STOREYS],
     time: f64,
     max_step: f64,
+    /// The last internal sub-step: one whose canonical length differs takes
+    /// the path for varying steps (`varying.rs`). State, so that a restored
+    /// building takes the same path, bit for bit.
+    #[serde(default)]
+    last_step: Option<f64>,
     #[serde(skip)]
     model: Option<BuildingModel>,
     #[serde(skip)]
@@ -191,6 +122,7 @@ impl ShearBuilding {
             el: [ElementState::default(); MAX_STOREYS],
             time: t0,
             max_step: BUILDING_MAX_INTERNAL_STEP,
+            last_step: None,
             model: Some(model),
             cache: StepCache::default(),
         };
@@ -206,6 +138,7 @@ impl ShearBuilding {
         }
         self.el = [ElementState::default(); MAX_STOREYS];
         self.time = t0;
+        self.last_step = None;
     }
 
     /// The configuration.
@@ -302,8 +235,12 @@ impl ShearBuilding {
         let mut u = model.relative(&self.x, &self.xd, base.displacement, base.velocity);
         let subs = ((h / self.max_step) - 1e-9).ceil().max(1.0);
         let hs = h / subs;
+        // Jitter of a few ulps (h as a difference of times) keeps the
+        // canonical length, and with it the fixed-step path.
+        let varying = self.last_step.is_some_and(|last| canonical(last) != canonical(hs));
+        self.last_step = Some(hs);
         for k in 0..subs as u64 {
-            let mut sys = BuildingSystem::new(model, &mut self.cache, hs, base.acceleration);
+            let mut sys = BuildingSystem::new(model, &mut self.cache, hs, base.acceleration, varying);
             if model.hysteretic() {
                 element::advance(&mut sys, &model.laws, &mut u, &mut self.el, hs)
                     .map_err(|e| element::Unconverged { at: k as f64 * hs + e.at, piece: e.piece })?;

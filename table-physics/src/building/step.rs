@@ -1,22 +1,25 @@
-//! The building's linear model in relative coordinates, its exact
-//! discretisation, and its [`System`] for the hysteretic integrator.
+//! The building's linear model in relative coordinates, and its [`System`]
+//! for the hysteretic integrator (its exact discretisation: `disc.rs`; for
+//! a sub-step whose length differs from the last one's: `varying.rs`).
 //!
 //! State X = \[u_1..u_10, u̇_1..u̇_10\] (u_i = x_i − Y_t; unused floors stay
 //! 0): Ẋ = A X + b_a Ÿ_t + Σ_j b_j F_j, where F_j is storey j's hysteretic
 //! force (added to its shear V_j).
 
+use super::disc::{Disc, Ends};
+use super::varying::Varying;
 use super::{Building, MAX_STOREYS};
 use crate::discretise::canonical;
 use crate::element::{Kin, Law, Piece, System};
-use nalgebra::{DMatrix, SMatrix, SVector};
+use nalgebra::{SMatrix, SVector};
 use std::array::from_fn;
 use std::sync::Arc;
 
-const M: usize = MAX_STOREYS;
-const NS: usize = 2 * M;
+pub(super) const M: usize = MAX_STOREYS;
+pub(super) const NS: usize = 2 * M;
 /// The relative state.
 pub(crate) type BVec = SVector<f64, NS>;
-type BMat = SMatrix<f64, NS, NS>;
+pub(super) type BMat = SMatrix<f64, NS, NS>;
 
 /// Largest ‖A‖·h handed to the matrix exponential (as the plant's check).
 const MAX_SCALED_NORM: f64 = 1e15;
@@ -24,13 +27,18 @@ const MAX_SCALED_NORM: f64 = 1e15;
 /// The model matrices, padded to [`MAX_STOREYS`].
 #[derive(Clone, Debug)]
 pub(crate) struct BuildingModel {
-    n: usize,
-    a: BMat,
-    b_a: BVec,
+    pub(super) n: usize,
+    pub(super) a: BMat,
+    pub(super) b_a: BVec,
     /// b_j: where storey j's hysteretic force acts (−1/m_j on floor j, +1/m_{j−1} below).
-    b_f: [BVec; M],
+    pub(super) b_f: [BVec; M],
     /// Each storey's law ([`Law::Inactive`] for linear and unused storeys).
     pub laws: [Law; M],
+    /// ‖B‖₁ of the balanced A, a bound of its spectral radius (for the
+    /// series of varying steps, [`super::varying`]).
+    pub(super) norm1: f64,
+    /// A's acceleration rows, tridiagonal ([`super::varying::tridiagonal`]).
+    pub(super) tri: [[f64; 6]; M],
 }
 
 impl BuildingModel {
@@ -84,7 +92,9 @@ impl BuildingModel {
             Some((k, law)) => Law::BoucWen { kappa: (1.0 - law.alpha) * k, law },
             None => Law::Inactive,
         });
-        Ok(BuildingModel { n, a, b_a, b_f, laws })
+        let norm1 = crate::linalg::balance(&a).0.column_iter().map(|c| c.abs().sum()).fold(0.0, f64::max);
+        let tri = super::varying::tridiagonal(&a);
+        Ok(BuildingModel { n, a, b_a, b_f, laws, norm1, tri })
     }
 
     /// True when some storey is hysteretic.
@@ -103,7 +113,7 @@ impl BuildingModel {
     }
 
     /// (δ_i, δ̇_i) of state `u`, and δ̈_i of its derivative `ud`.
-    fn kin(&self, u: &BVec, ud: &BVec) -> [Kin; M] {
+    pub(super) fn kin(&self, u: &BVec, ud: &BVec) -> [Kin; M] {
         from_fn(|i| {
             if i >= self.n {
                 Kin::default()
@@ -116,95 +126,27 @@ impl BuildingModel {
     }
 
     /// Storeys with hysteresis.
-    fn active(&self) -> impl Iterator<Item = usize> + '_ {
+    pub(super) fn active(&self) -> impl Iterator<Item = usize> + '_ {
         (0..M).filter(|&j| self.laws[j] != Law::Inactive)
     }
 }
 
-/// Exact discretisation over one length, with the Hermite weights of every
-/// hysteretic storey's force and their projections on the storeys' kinematics.
-#[derive(Debug)]
-pub(crate) struct Disc {
-    h: f64,
-    phi: BMat,
-    g_a: BVec,
-    h00: [BVec; M],
-    h10: [BVec; M],
-    h01: [BVec; M],
-    h11: [BVec; M],
-    /// p01\[j\]\[i\]: storey i's (δ, δ̇, δ̈) at the end per unit F_j(h); p11 per unit Ḟ_j(h).
-    p01: [[Kin; M]; M],
-    p11: [[Kin; M]; M],
+/// The discretisation of the last sub-step length, and the quanta of
+/// varying sub-steps.
+#[derive(Debug, Default)]
+pub(crate) struct StepCache {
+    last: Option<Arc<Disc>>,
+    pub(super) varying: Varying,
 }
 
-impl Disc {
-    /// Van Loan's augmented exponential on the n active floors: the held
-    /// table acceleration and, per hysteretic storey, a cubic force input
-    /// (as the plant's `Discretisation`).
-    fn new(m: &BuildingModel, h: f64) -> Disc {
-        let n = m.n;
-        let ns = 2 * n;
-        let act: Vec<usize> = m.active().collect();
-        let size = ns + 1 + 4 * act.len();
-        // Compact index of padded state index p.
-        let idx = |p: usize| if p < M { p } else { n + p - M };
-        let padded = |c: usize| if c < n { c } else { M + c - n };
-        let mut aug = DMatrix::<f64>::zeros(size, size);
-        for r in 0..ns {
-            for c in 0..ns {
-                aug[(r, c)] = m.a[(padded(r), padded(c))] * h;
-            }
-            aug[(r, ns)] = m.b_a[padded(r)] * h;
-        }
-        for (q, &j) in act.iter().enumerate() {
-            let o = ns + 1 + 4 * q;
-            for r in 0..ns {
-                aug[(r, o + 3)] = m.b_f[j][padded(r)] * h;
-            }
-            aug[(o + 3, o + 2)] = 1.0;
-            aug[(o + 2, o + 1)] = 1.0;
-            aug[(o + 1, o)] = 1.0;
-        }
-        let e = aug.exp();
-        let col = |c: usize| -> BVec {
-            BVec::from_fn(|p, _| if p < n || (M..M + n).contains(&p) { e[(idx(p), c)] } else { 0.0 })
-        };
-        let mut d = Disc {
-            h,
-            phi: BMat::from_fn(|r, c| {
-                let ok = |p: usize| p < n || (M..M + n).contains(&p);
-                if ok(r) && ok(c) {
-                    e[(idx(r), idx(c))]
-                } else {
-                    0.0
-                }
-            }),
-            g_a: col(ns),
-            h00: [BVec::zeros(); M],
-            h10: [BVec::zeros(); M],
-            h01: [BVec::zeros(); M],
-            h11: [BVec::zeros(); M],
-            p01: [[Kin::default(); M]; M],
-            p11: [[Kin::default(); M]; M],
-        };
-        for (q, &j) in act.iter().enumerate() {
-            let o = ns + 1 + 4 * q;
-            let (w0, w1, w2, w3) = (col(o + 3), col(o + 2), col(o + 1) * 2.0, col(o) * 6.0);
-            d.h00[j] = w0 - w2 * 3.0 + w3 * 2.0;
-            d.h10[j] = (w1 - w2 * 2.0 + w3) * h;
-            d.h01[j] = w2 * 3.0 - w3 * 2.0;
-            d.h11[j] = (w3 - w2) * h;
-            // δ̈ of x(h) = … + h01 F(h): A h01 F(h) + b_j F(h).
-            d.p01[j] = m.kin(&d.h01[j], &(m.a * d.h01[j] + m.b_f[j]));
-            d.p11[j] = m.kin(&d.h11[j], &(m.a * d.h11[j]));
-        }
-        d
+impl Clone for StepCache {
+    /// The last discretisation is shared; the quanta are not copied (up to
+    /// megabytes, see [`super::varying`]): a clone makes them again on
+    /// demand, from the step length alone, so it continues bit for bit.
+    fn clone(&self) -> Self {
+        StepCache { last: self.last.clone(), varying: Varying::default() }
     }
 }
-
-/// The discretisation of the last sub-step length.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct StepCache(Option<Arc<Disc>>);
 
 /// The building over one sub-step with the table acceleration held.
 pub(crate) struct BuildingSystem<'a> {
@@ -212,19 +154,43 @@ pub(crate) struct BuildingSystem<'a> {
     cache: &'a mut StepCache,
     step: f64,
     acc: f64,
+    /// The sub-step's length differs from the last one's: it takes the
+    /// quantized exponential and the series over the rest ([`super::varying`]).
+    varying: bool,
 }
 
 /// One piece: X(L) = y + Σ_j (h01_j F_j(L) + h11_j Ḟ_j(L)).
 pub(crate) struct BuildingPiece {
-    d: Arc<Disc>,
-    dh: f64,
-    y: BVec,
-    base: [Kin; M],
+    pub(super) ends: EndsOf,
+    pub(super) dh: f64,
+    pub(super) y: BVec,
+    pub(super) base: [Kin; M],
+}
+
+/// A piece's [`Ends`]: those of an exponential, or its own (a varying step's).
+pub(crate) enum EndsOf {
+    Disc(Arc<Disc>),
+    Own(Box<Ends>),
+}
+
+impl EndsOf {
+    pub(super) fn get(&self) -> &Ends {
+        match self {
+            EndsOf::Disc(d) => &d.ends,
+            EndsOf::Own(e) => e,
+        }
+    }
 }
 
 impl<'a> BuildingSystem<'a> {
-    pub fn new(m: &'a BuildingModel, cache: &'a mut StepCache, step: f64, acc: f64) -> BuildingSystem<'a> {
-        BuildingSystem { m, cache, step, acc }
+    pub fn new(
+        m: &'a BuildingModel,
+        cache: &'a mut StepCache,
+        step: f64,
+        acc: f64,
+        varying: bool,
+    ) -> BuildingSystem<'a> {
+        BuildingSystem { m, cache, step, acc, varying }
     }
 
     /// The sub-step's discretisation, and its length's residual. As the
@@ -237,11 +203,11 @@ impl<'a> BuildingSystem<'a> {
             return (Arc::new(Disc::new(self.m, len)), 0.0);
         }
         let hc = canonical(len);
-        match &self.cache.0 {
+        match &self.cache.last {
             Some(d) if d.h == hc => (d.clone(), len - hc),
             _ => {
                 let d = Arc::new(Disc::new(self.m, hc));
-                self.cache.0 = Some(d.clone());
+                self.cache.last = Some(d.clone());
                 (d, len - hc)
             }
         }
@@ -258,6 +224,11 @@ impl<'a> BuildingSystem<'a> {
 
     /// The sub-step of a building without hysteresis: exact.
     pub fn linear_step(&mut self, u: &BVec) -> BVec {
+        if self.varying {
+            if let Some(u1) = self.cache.varying.linear_step(self.m, self.step, u, self.acc) {
+                return u1;
+            }
+        }
         let (d, dh) = self.disc(self.step);
         let mut u1 = d.phi * u + d.g_a * self.acc;
         if dh != 0.0 {
@@ -271,12 +242,13 @@ impl<'a> BuildingSystem<'a> {
 impl Piece<M> for BuildingPiece {
     fn end(&self, f: &[f64; M], fd: &[f64; M]) -> [Kin; M] {
         let mut k = self.base;
+        let e = self.ends.get();
         for j in 0..M {
             if f[j] == 0.0 && fd[j] == 0.0 {
                 continue;
             }
             for (i, ki) in k.iter_mut().enumerate() {
-                let (p, q) = (self.d.p01[j][i], self.d.p11[j][i]);
+                let (p, q) = (e.p01[j][i], e.p11[j][i]);
                 ki.d += p.d * f[j] + q.d * fd[j];
                 ki.v += p.v * f[j] + q.v * fd[j];
                 ki.a += p.a * f[j] + q.a * fd[j];
@@ -303,6 +275,11 @@ impl System<M> for BuildingSystem<'_> {
     }
 
     fn piece(&mut self, u0: &BVec, len: f64, f0: &[f64; M], fd0: &[f64; M]) -> BuildingPiece {
+        if self.varying && len == self.step {
+            if let Some(p) = self.cache.varying.piece(self.m, len, u0, self.acc, f0, fd0) {
+                return p;
+            }
+        }
         let (d, dh) = self.disc(len);
         let mut y = d.phi * u0 + d.g_a * self.acc;
         for j in self.m.active() {
@@ -310,14 +287,15 @@ impl System<M> for BuildingSystem<'_> {
             y.axpy(fd0[j], &d.h10[j], 1.0);
         }
         let base = self.m.kin(&y, &(self.m.a * y + self.m.b_a * self.acc));
-        BuildingPiece { d, dh, y, base }
+        BuildingPiece { ends: EndsOf::Disc(d), dh, y, base }
     }
 
     fn finish(&self, p: &BuildingPiece, f1: &[f64; M], fd1: &[f64; M]) -> BVec {
         let mut u1 = p.y;
+        let e = p.ends.get();
         for j in self.m.active() {
-            u1.axpy(f1[j], &p.d.h01[j], 1.0);
-            u1.axpy(fd1[j], &p.d.h11[j], 1.0);
+            u1.axpy(f1[j], &e.h01[j], 1.0);
+            u1.axpy(fd1[j], &e.h11[j], 1.0);
         }
         if p.dh != 0.0 {
             let xd = self.xdot(&u1, f1);

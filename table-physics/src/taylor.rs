@@ -20,6 +20,7 @@
 
 use crate::linalg::balance;
 use crate::model::{mat_vec, LinearModel, Mat, Vec9};
+use nalgebra::SVector;
 
 /// Largest ‖B‖₁ L for which the series are used.
 const MAX_NORM: f64 = 1.0;
@@ -65,53 +66,80 @@ impl Balanced {
     /// Number of series terms after the first for a piece of length `len`, or
     /// `None` when ‖B‖₁ len > 1 (or not finite).
     fn terms(&self, len: f64) -> Option<usize> {
-        let nu = self.norm1 * len;
-        // Also refuses NaN.
-        if nu.is_nan() || nu > MAX_NORM {
-            return None;
-        }
-        let (mut k, mut term) = (0, 1.0);
-        while term > CUT {
-            k += 1;
-            term *= nu / k as f64;
-        }
-        Some(k)
+        chain_terms(self.norm1 * len)
     }
 
     /// The piece of length `len` (> 0) from `x0` with command `v`, or `None`
     /// when it is too long for the series.
     pub fn piece(&self, x0: &Vec9, v: f64, len: f64) -> Option<ShortPiece> {
         let k_max = self.terms(len)?;
-        // Free response: t_0 = x̃0, t_1 = L x̃'(0), t_k = (L/k) B t_(k−1).
-        let mut t = x0.component_div(&self.d);
-        let mut y = t;
-        t = (mat_vec(&self.b, &t) + self.b_v * v) * len;
-        y += t;
-        for k in 2..=k_max {
-            t = mat_vec(&self.b, &t) * (len / k as f64);
-            y += t;
-        }
-        // w̃_m = L m! Σ_j c_(m,j) (LB)^j b̃_f with c_(m,j) = 1/(j+m+1)! · m!,
-        // c_(m,0) = 1/(m+1), c_(m,j) = c_(m,j−1)/(j+m+1).
-        let mut r = self.b_f;
-        let mut c = [1.0, 0.5, 1.0 / 3.0, 0.25];
-        let mut w = [r * c[0], r * c[1], r * c[2], r * c[3]];
-        for j in 1..=k_max {
-            r = mat_vec(&self.b, &r) * len;
-            for m in 0..4 {
-                c[m] /= (j + m + 1) as f64;
-                w[m].axpy(c[m], &r, 1.0);
-            }
-        }
-        let [w0, w1, w2, w3] = w.map(|w| w.component_mul(&self.d) * len);
-        Some(ShortPiece {
-            y: y.component_mul(&self.d),
-            h00: w0 - w2 * 3.0 + w3 * 2.0,
-            h10: (w1 - w2 * 2.0 + w3) * len,
-            h01: w2 * 3.0 - w3 * 2.0,
-            h11: (w3 - w2) * len,
-        })
+        let b = |t: &Vec9| mat_vec(&self.b, t);
+        let y = free_chain(b, x0.component_div(&self.d), self.b_v * v, len, k_max);
+        let [h00, h10, h01, h11] = weight_chain(b, self.b_f, &self.d, len, k_max);
+        Some(ShortPiece { y: y.component_mul(&self.d), h00, h10, h01, h11 })
     }
+}
+
+/// Number of series terms after the first for ν = ‖B‖₁ L, or `None` when
+/// ν > 1 (or not a number).
+pub(crate) fn chain_terms(nu: f64) -> Option<usize> {
+    // Also refuses NaN.
+    if nu.is_nan() || nu > MAX_NORM {
+        return None;
+    }
+    let (mut k, mut term) = (0, 1.0);
+    while term > CUT {
+        k += 1;
+        term *= nu / k as f64;
+    }
+    Some(k)
+}
+
+/// The free response x̃(L) = Σ_k L^k/k! x̃^(k)(0) of ẋ̃ = B x̃ + `input` from
+/// `t0`, balanced coordinates, over `k_max` terms after the first; `b` is
+/// the action of B: t_0 = x̃0, t_1 = L x̃'(0), t_k = (L/k) B t_(k−1).
+pub(crate) fn free_chain<const D: usize>(
+    b: impl Fn(&SVector<f64, D>) -> SVector<f64, D>,
+    t0: SVector<f64, D>,
+    input: SVector<f64, D>,
+    len: f64,
+    k_max: usize,
+) -> SVector<f64, D> {
+    let mut t = t0;
+    let mut y = t;
+    t = (b(&t) + input) * len;
+    y += t;
+    for k in 2..=k_max {
+        t = b(&t) * (len / k as f64);
+        y += t;
+    }
+    y
+}
+
+/// The Hermite weights (h00, h10, h01, h11) of a force whose balanced input
+/// vector is `b_f` over a piece of length `len`, in the original
+/// coordinates (`d` the balancing), from the chain (LB)^j b̃_f.
+pub(crate) fn weight_chain<const D: usize>(
+    b: impl Fn(&SVector<f64, D>) -> SVector<f64, D>,
+    b_f: SVector<f64, D>,
+    d: &SVector<f64, D>,
+    len: f64,
+    k_max: usize,
+) -> [SVector<f64, D>; 4] {
+    // w̃_m = L m! Σ_j c_(m,j) (LB)^j b̃_f with c_(m,j) = 1/(j+m+1)! · m!,
+    // c_(m,0) = 1/(m+1), c_(m,j) = c_(m,j−1)/(j+m+1).
+    let mut r = b_f;
+    let mut c = [1.0, 0.5, 1.0 / 3.0, 0.25];
+    let mut w = [r * c[0], r * c[1], r * c[2], r * c[3]];
+    for j in 1..=k_max {
+        r = b(&r) * len;
+        for m in 0..4 {
+            c[m] /= (j + m + 1) as f64;
+            w[m].axpy(c[m], &r, 1.0);
+        }
+    }
+    let [w0, w1, w2, w3] = w.map(|w| w.component_mul(d) * len);
+    [w0 - w2 * 3.0 + w3 * 2.0, (w1 - w2 * 2.0 + w3) * len, w2 * 3.0 - w3 * 2.0, (w3 - w2) * len]
 }
 
 #[cfg(test)]

@@ -43,6 +43,7 @@ pub use config::{Building, Storey, STOREY_6_6HZ};
 
 mod config;
 mod disc;
+mod short;
 mod step;
 mod varying;
 

@@ -7,6 +7,7 @@
 //! force (added to its shear V_j).
 
 use super::disc::{Disc, Ends};
+use super::short::{cut_piece, Sparse};
 use super::varying::Varying;
 use super::{Building, MAX_STOREYS};
 use crate::discretise::canonical;
@@ -37,8 +38,10 @@ pub(crate) struct BuildingModel {
     /// ‖B‖₁ of the balanced A, a bound of its spectral radius (for the
     /// series of varying steps, [`super::varying`]).
     pub(super) norm1: f64,
-    /// A's acceleration rows, tridiagonal ([`super::varying::tridiagonal`]).
-    pub(super) tri: [[f64; 6]; M],
+    /// A's nonzeros, and those of the balanced B = D⁻¹ A D with diag D.
+    pub(super) sparse: Sparse,
+    pub(super) balanced: Sparse,
+    pub(super) scale: BVec,
 }
 
 impl BuildingModel {
@@ -92,9 +95,10 @@ impl BuildingModel {
             Some((k, law)) => Law::BoucWen { kappa: (1.0 - law.alpha) * k, law },
             None => Law::Inactive,
         });
-        let norm1 = crate::linalg::balance(&a).0.column_iter().map(|c| c.abs().sum()).fold(0.0, f64::max);
-        let tri = super::varying::tridiagonal(&a);
-        Ok(BuildingModel { n, a, b_a, b_f, laws, norm1, tri })
+        let (b, scale) = crate::linalg::balance(&a);
+        let norm1 = b.column_iter().map(|c| c.abs().sum()).fold(0.0, f64::max);
+        let (sparse, balanced) = (Sparse::of(&a), Sparse::of(&b));
+        Ok(BuildingModel { n, a, b_a, b_f, laws, norm1, sparse, balanced, scale })
     }
 
     /// True when some storey is hysteretic.
@@ -197,7 +201,8 @@ impl<'a> BuildingSystem<'a> {
     /// plant's cache, it is computed at the canonical length of the step
     /// (which depends on the length alone), so a restored building, whose
     /// cache starts empty, continues bit for bit. Pieces cut at sign changes
-    /// get a fresh one (their lengths never recur).
+    /// get a fresh one (their lengths never recur; a varying sub-step's
+    /// pieces take `short.rs` instead).
     fn disc(&mut self, len: f64) -> (Arc<Disc>, f64) {
         if len != self.step {
             return (Arc::new(Disc::new(self.m, len)), 0.0);
@@ -275,8 +280,15 @@ impl System<M> for BuildingSystem<'_> {
     }
 
     fn piece(&mut self, u0: &BVec, len: f64, f0: &[f64; M], fd0: &[f64; M]) -> BuildingPiece {
-        if self.varying && len == self.step {
-            if let Some(p) = self.cache.varying.piece(self.m, len, u0, self.acc, f0, fd0) {
+        if self.varying {
+            // The whole sub-step from its quantum; a piece cut from it from
+            // the Taylor chains (the fixed path's pieces stay as they were).
+            let p = if len == self.step {
+                self.cache.varying.piece(self.m, len, u0, self.acc, f0, fd0)
+            } else {
+                cut_piece(self.m, len, u0, self.acc, f0, fd0)
+            };
+            if let Some(p) = p {
                 return p;
             }
         }

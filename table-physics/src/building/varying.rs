@@ -17,7 +17,8 @@
 //! the step's weights h01, h11 (kin is linear in them): two products with
 //! A's nonzeros per storey, against the sixty coefficients a term their
 //! own series would sum. The series converge like ν^k/k!, ν = ‖B‖₁ |dh|
-//! (B the balanced A), and are cut at rounding.
+//! (B the balanced A), and are cut at rounding. Pieces cut from such a
+//! sub-step (at sign changes) take the Taylor chains of `short.rs`.
 //!
 //! Memory: a quantum holds its [`Disc`] (14.6 kB) and, with hysteretic
 //! storeys, 4 weights × (terms + 1) coefficients of 160 bytes per storey
@@ -48,36 +49,27 @@ struct Quantum {
     series: Option<Vec<HermiteSeries<NS>>>,
 }
 
-impl BuildingModel {
-    /// A y through A's nonzeros: u̇ in the first rows, each floor's
-    /// acceleration from its own and its neighbours' u and u̇ (the rows of
-    /// [`BuildingModel::tridiagonal`]).
-    pub(super) fn flow(&self, y: &BVec) -> BVec {
-        let (u, v) = (&y.as_slice()[..M], &y.as_slice()[M..]);
-        let mut r = BVec::zeros();
-        for (i, t) in self.tri.iter().enumerate() {
-            let mut acc = t[1] * u[i] + t[4] * v[i];
-            if i > 0 {
-                acc += t[0] * u[i - 1] + t[3] * v[i - 1];
-            }
-            if i + 1 < M {
-                acc += t[2] * u[i + 1] + t[5] * v[i + 1];
-            }
-            r[i] = v[i];
-            r[M + i] = acc;
-        }
-        r
+/// The piece from its free response `y` and each storey's weights
+/// (h00, h10, h01, h11): their start forces added, the end weights and
+/// their projections on the storeys' kinematics.
+pub(super) fn assemble(
+    m: &BuildingModel,
+    mut y: BVec,
+    acc: f64,
+    f0: &[f64; M],
+    fd0: &[f64; M],
+    weights: impl Iterator<Item = (usize, [BVec; 4])>,
+) -> BuildingPiece {
+    let mut ends = Box::<Ends>::default();
+    for (j, [h00, h10, h01, h11]) in weights {
+        y.axpy(f0[j], &h00, 1.0);
+        y.axpy(fd0[j], &h10, 1.0);
+        ends.p01[j] = m.kin(&h01, &(m.flow(&h01) + m.b_f[j]));
+        ends.p11[j] = m.kin(&h11, &m.flow(&h11));
+        (ends.h01[j], ends.h11[j]) = (h01, h11);
     }
-}
-
-/// Row M + i of A as (k below, k on, k above, c below, c on, c above).
-pub(super) fn tridiagonal(a: &super::step::BMat) -> [[f64; 6]; M] {
-    std::array::from_fn(|i| {
-        let at = |j: Option<usize>| j.filter(|&j| j < M).map_or(0.0, |j| a[(M + i, j)]);
-        let at_v = |j: Option<usize>| j.filter(|&j| j < M).map_or(0.0, |j| a[(M + i, M + j)]);
-        let (lo, up) = (i.checked_sub(1), Some(i + 1));
-        [at(lo), at(Some(i)), at(up), at_v(lo), at_v(Some(i)), at_v(up)]
-    })
+    let base = m.kin(&y, &(m.flow(&y) + m.b_a * acc));
+    BuildingPiece { ends: EndsOf::Own(ends), dh: 0.0, y, base }
 }
 
 impl Varying {
@@ -133,18 +125,9 @@ impl Varying {
         if dh != 0.0 {
             y = extend(&y, dh, k, |y| m.flow(y), |y| m.flow(y) + m.b_a * acc);
         }
-        let mut ends = Box::<Ends>::default();
-        for (j, series) in m.active().zip(q.series.iter().flatten()) {
-            // One term more than the free response's, for the factor L of h10, h11.
-            let [h00, h10, h01, h11] = series.at(dh, k + 1);
-            y.axpy(f0[j], &h00, 1.0);
-            y.axpy(fd0[j], &h10, 1.0);
-            ends.p01[j] = m.kin(&h01, &(m.flow(&h01) + m.b_f[j]));
-            ends.p11[j] = m.kin(&h11, &m.flow(&h11));
-            (ends.h01[j], ends.h11[j]) = (h01, h11);
-        }
-        let base = m.kin(&y, &(m.flow(&y) + m.b_a * acc));
-        Some(BuildingPiece { ends: EndsOf::Own(ends), dh: 0.0, y, base })
+        // One term more than the free response's, for the factor L of h10, h11.
+        let weights = m.active().zip(q.series.iter().flatten()).map(|(j, s)| (j, s.at(dh, k + 1)));
+        Some(assemble(m, y, acc, f0, fd0, weights))
     }
 
     /// The exponentials held.
@@ -156,6 +139,7 @@ impl Varying {
 
 #[cfg(test)]
 mod tests {
+    use super::super::short::cut_piece;
     use super::super::step::{BuildingSystem, StepCache};
     use super::*;
     use crate::element::{self, ElementState, Kin};
@@ -266,45 +250,80 @@ mod tests {
     }
 
     /// A Bouc–Wen building's varying sub-step (its whole-length pieces from
-    /// the quantum and the series; cut pieces as the fixed path cuts them)
+    /// the quantum and the series, its cut pieces from the Taylor chains)
     /// ends where the fixed-step path (the exponential of h's canonical
-    /// step, extended) ends: state and e to rounding (1.3e-15 and 6.6e-16
-    /// measured; the weights themselves agree to 7e-15, see above).
+    /// step, extended; a new exponential per cut piece) ends: state and e
+    /// to rounding (1.3e-15 and 7.1e-16 measured over 300 steps with 1,700
+    /// branch changes; the weights themselves agree to 7e-15, see above).
     #[test]
     fn a_varying_bouc_wen_step_is_the_fixed_step_one() {
         let m = model(true);
-        let (x, acc) = (state(), 0.7);
-        let el0: [ElementState; M] = std::array::from_fn(|j| ElementState {
-            e: 1e-4 * (j as f64 - 4.5),
-            up: [x[M + j] >= 0.0, j % 2 == 0],
-            damage: None,
+        let acc = 0.7;
+        // Storey 6's drift rate ±0.1 mm/s: it reverses inside the step, which
+        // is cut there (floor velocities of cm/s otherwise).
+        let states = [-1e-4, 0.0, 1e-4].map(|r| {
+            let mut x = state();
+            if r != 0.0 {
+                x[M + 5] = x[M + 4] + r;
+            }
+            x
         });
         let mut cache = StepCache::default();
         let mut seed = 0x9E37_79B9_7F4A_7C15u64;
-        let (mut diff, mut e_diff): (f64, f64) = (0.0, 0.0);
-        for _ in 0..300 {
-            let h = next_h(&mut seed);
+        let (mut diff, mut e_diff, mut events): (f64, f64, usize) = (0.0, 0.0, 0);
+        for k in 0..300 {
+            let (h, x) = (next_h(&mut seed), states[k % 3]);
+            let el0: [ElementState; M] = std::array::from_fn(|j| ElementState {
+                e: 1e-4 * (j as f64 - 4.5),
+                up: [x[M + j] >= 0.0, j % 2 == 0],
+                damage: None,
+            });
             let (mut want, mut el_want) = (x, el0);
             let mut fresh = StepCache::default();
-            element::advance(
-                &mut BuildingSystem::new(&m, &mut fresh, h, acc, false),
-                &m.laws,
-                &mut want,
-                &mut el_want,
-                h,
-            )
-            .unwrap();
+            let mut sys = BuildingSystem::new(&m, &mut fresh, h, acc, false);
+            element::advance(&mut sys, &m.laws, &mut want, &mut el_want, h).unwrap();
             let (mut got, mut el_got) = (x, el0);
-            element::advance(&mut BuildingSystem::new(&m, &mut cache, h, acc, true), &m.laws, &mut got, &mut el_got, h)
-                .unwrap();
+            let mut sys = BuildingSystem::new(&m, &mut cache, h, acc, true);
+            events += element::advance(&mut sys, &m.laws, &mut got, &mut el_got, h).unwrap();
             diff = diff.max(worst(&got, &want, &x));
             for j in 0..M {
                 e_diff = e_diff.max((el_got[j].e - el_want[j].e).abs() / el_want[j].e.abs());
             }
         }
+        assert!(events > 300, "the steps must be cut: {events} branch changes");
         assert!(diff < 1e-13, "worst relative difference {diff:e}");
         assert!(e_diff < 1e-13, "worst relative difference of e {e_diff:e}");
         let entries = cache.varying.entries();
         assert!(entries <= 2 << 6, "{entries} exponentials for steps in two binades");
+    }
+
+    /// A cut piece from the Taylor chains against the exponential's piece of
+    /// the same length, from 12 µs to the whole sub-step (below, the
+    /// exponential's Hermite weights lose digits, see taylor.rs): the end
+    /// state for given end forces and the end kinematics (δ, L δ̇, L² δ̈),
+    /// to the exponential's rounding (8.7e-16 and 5.3e-15 measured).
+    #[test]
+    fn a_cut_piece_is_the_exponentials_piece() {
+        use crate::element::{Piece, System};
+        let m = model(true);
+        let (x, acc) = (state(), 0.7);
+        let f0: [f64; M] = std::array::from_fn(|j| 300.0 * (j as f64 - 4.0));
+        let fd0: [f64; M] = std::array::from_fn(|j| 2e4 * (j as f64 - 6.0));
+        let (f1, fd1) = (f0.map(|f| 0.9 * f + 50.0), fd0.map(|f| -0.8 * f));
+        let (mut diff, mut kin): (f64, f64) = (0.0, 0.0);
+        for len in [1.234e-5, 3e-5, 6.1e-5, 1.3e-4, 1.999e-4, 2e-4] {
+            let got = cut_piece(&m, len, &x, acc, &f0, &fd0).expect("short enough");
+            let mut cache = StepCache::default();
+            let mut sys = BuildingSystem::new(&m, &mut cache, 1.0, acc, false);
+            let want = sys.piece(&x, len, &f0, &fd0);
+            diff = diff.max(worst(&sys.finish(&got, &f1, &fd1), &sys.finish(&want, &f1, &fd1), &x));
+            let (a, b) = (got.end(&f1, &fd1), want.end(&f1, &fd1));
+            for (a, b) in a.iter().zip(&b) {
+                let big = b.d.abs().max(b.v.abs() * len).max(b.a.abs() * len * len).max(1e-300);
+                kin = kin.max((a.d - b.d).abs().max((a.v - b.v).abs() * len).max((a.a - b.a).abs() * len * len) / big);
+            }
+        }
+        assert!(diff < 1e-13, "worst relative difference {diff:e}");
+        assert!(kin < 1e-13, "worst relative difference of the kinematics {kin:e}");
     }
 }

@@ -43,6 +43,7 @@ for s in linear bouc-wen; do
     random=$(count "building-random-$s" building_loop "$s" "$seconds" 1 random)
     echo "building, $s storeys: ShearBuilding::step $((fixed / n)), with random steps $((random / n)) instructions per step"
     json+="$sep\"building-$s\": {\"building_step\": $((fixed / n)), \"building_step_random\": $((random / n))}"
+    sep=", "
 done
 json+="}"
 mkdir -p "$target/bench"

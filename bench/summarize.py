@@ -131,7 +131,8 @@ SPECIMENS = [
 
 
 # The Specimen FMU's building alone (bench/src/bin/building_loop.rs): its
-# ShearBuilding::step in the Plant::step columns.
+# ShearBuilding::step in the Plant::step columns, with the 2x target (the
+# FMU's doStep around it can only lower the ratio).
 BUILDINGS = [
     ("building-linear", "Specimen.fmu building, 10 linear storeys (ShearBuilding::step, 40 s)"),
     ("building-bouc-wen", "Specimen.fmu building, 10 Bouc–Wen storeys (ShearBuilding::step, 4 s)"),
@@ -158,7 +159,7 @@ def instruction_table(bench):
         if r is None or not fixed:
             return ""
         mark = "" if target is None else (" ✓" if r <= target * fixed else " ✗")
-        return f"{r:,} ({r / fixed:.1f}×{mark})"
+        return f"{r:,} ({r / fixed:.2f}×{mark})"
 
     for key, what in SPECIMENS:
         if key not in now:
@@ -182,9 +183,9 @@ def instruction_table(bench):
     for key, what in BUILDINGS:
         if key not in now:
             continue
-        fixed, r = now[key]["building_step"], now[key]["building_step_random"]
-        ratio = f"{r:,} ({r / fixed:.1f}×{' ✓' if r <= 2 * fixed else ' ✗'})"
-        lines.append(f"| {what} | | {fixed:,} | {ratio} |" + (" |" if old else ""))
+        fixed = now[key]["building_step"]
+        ratio = against(now[key]["building_step_random"], fixed, 2)
+        lines.append(f"| {what} | | {fixed:,} | {ratio} | | |" + (" |" if old else ""))
     return lines
 
 

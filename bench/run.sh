@@ -22,6 +22,12 @@ echo "== Criterion (cargo bench -p bench)"
 cargo bench -p bench -- "$@"
 
 if [ $# -eq 0 ]; then
+    echo "== Variable steps against fixed, in alternating chunks (closed_loop ... plant-ratio)"
+    cargo build --release -p bench --bin closed_loop
+    for s in linear-6.6Hz external bouc-wen; do
+        "$target/release/closed_loop" "$s" dob 200000 plant-ratio
+    done
+
     echo "== fmpy overhead (bench/fmpy_overhead.py)"
     [ -x .venv/bin/python ] || tests/setup-python.sh
     .venv/bin/python bench/fmpy_overhead.py

@@ -250,6 +250,23 @@ def native_sweep_rows(path, before):
     return lines
 
 
+def variable_step_rows(bench, before):
+    """The plant's doStep with random against fixed steps in alternating chunks
+    (closed_loop SPECIMEN dob STEPS plant-ratio), against the 2x target."""
+    pad = " |" if before else ""
+    lines = []
+    for key, what in SPECIMENS:
+        path = bench / f"variable_step_ratio-{key}.json"
+        if not path.exists():
+            continue
+        r = json.loads(path.read_text())
+        ok = " ✓" if r["ratio"] <= 2 else " ✗"
+        lines.append(f"| plant fmi2DoStep, h random in [0.1, 0.2] ms against h = 0.2 ms, {what}, alternating "
+                     f"chunks ({r['random_ns']:.0f} against {r['fixed_ns']:.0f} ns; quartiles of the ratio "
+                     f"{r['ratio_q1']:.2f}–{r['ratio_q3']:.2f}) | {r['ratio']:.2f}×{ok} | ≤ 2× |{pad}")
+    return lines
+
+
 def goal_cells(est, ns, goal):
     """The ✓/✗ (and ratio) after the median, and the target cell, of one row."""
     if goal is None:
@@ -303,6 +320,7 @@ def main():
                     f"{x['noop_us_per_step']:.2f} µs/step; our FMUs {x['fmu_ns_per_step']:.0f} ns/step, quartiles "
                     f"{q[0]:.0f}–{q[1]:.0f}) | {share:.1f} %{ok} | ≤ 5 % |" + (" |" if before else "")
                 )
+    lines += variable_step_rows(target / "bench", before)
     lines += c_master_rows(target / "bench" / "c_master.json", before)
     lines += native_sweep_rows(target / "bench" / "native_sweep.json", before)
     sizes = target / "bench" / "state_sizes.json"

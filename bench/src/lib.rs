@@ -533,6 +533,30 @@ impl ClosedLoop {
         Ok(n)
     }
 
+    /// The plant's doStep alone over `n` steps whose sizes continue through
+    /// `hs` from `at` = (index into `hs`, time), which it advances; the saved
+    /// state is restored only where 30 s of simulated time have passed since
+    /// it (so that chunks of one run see one run's caches). Returns the time
+    /// spent stepping.
+    pub fn variable_steps_chunk(&mut self, n: u64, hs: &[f64], at: &mut (usize, f64)) -> std::time::Duration {
+        let t0 = self.saved_n as f64 * self.h;
+        if at.1 < t0 {
+            at.1 = t0;
+        }
+        let began = std::time::Instant::now();
+        for _ in 0..n {
+            if at.1 - t0 >= 30.0 {
+                self.rewind();
+                at.1 = t0;
+            }
+            let h = hs[at.0 % hs.len()];
+            self.keep(self.coupled.plant.do_step(at.1, h));
+            at.1 += h;
+            at.0 += 1;
+        }
+        began.elapsed()
+    }
+
     /// The plant's doStep alone, `iters` steps whose sizes cycle through `hs`
     /// (a variable-step master), from the saved state, rewound every 30 s of
     /// simulated time; returns the time spent stepping.

@@ -40,6 +40,24 @@ const SIX: table_physics::LinearSpecimen = table_physics::SPECIMEN_6_6HZ;
 /// The controller's sampling period and the closed loop's communication step \[s\].
 pub const H: f64 = 2e-4;
 
+/// The profiling loops' arguments after the first: \[SECONDS\] (default
+/// `seconds`), \[PASSES\] (default 1) and `random` for [`random_steps`];
+/// `usage` on anything else.
+pub fn loop_args(
+    args: &[String],
+    seconds: f64,
+    usage: impl Fn() -> String,
+) -> Result<(f64, usize, Option<Vec<f64>>), String> {
+    let seconds: f64 = args.get(1).map_or(Ok(seconds), |s| s.parse().map_err(|_| usage()))?;
+    let passes: usize = args.get(2).map_or(Ok(1), |s| s.parse().map_err(|_| usage()))?;
+    let hs = match args.get(3).map(String::as_str) {
+        None => None,
+        Some("random") => Some(random_steps()),
+        Some(_) => return Err(usage()),
+    };
+    Ok((seconds, passes, hs))
+}
+
 /// 4096 step sizes uniform in [0.1, 0.2] ms (xorshift), as a variable-step
 /// master's: the same sequence for every benchmark that draws steps.
 pub fn random_steps() -> Vec<f64> {

@@ -36,19 +36,6 @@ fn steps(b: &mut ShearBuilding, motion: &[BaseMotion], hs: Option<&[f64]>) -> Re
     Ok(sum)
 }
 
-/// 4096 step sizes uniform in [0.1, 0.2] ms (xorshift), as plant_loop's.
-fn random_steps() -> Vec<f64> {
-    let mut x = 0x9E37_79B9_7F4A_7C15u64;
-    (0..4096)
-        .map(|_| {
-            x ^= x << 13;
-            x ^= x >> 7;
-            x ^= x << 17;
-            1e-4 * (1.0 + (x >> 11) as f64 / (1u64 << 53) as f64)
-        })
-        .collect()
-}
-
 /// The table's motion at every step of a recorded closed loop.
 fn table_motion(n: usize) -> Vec<BaseMotion> {
     let rec = record(Specimen::Linear6_6, true);
@@ -74,13 +61,7 @@ fn main() -> Result<(), String> {
         Some("bouc-wen") => Some(BOUC_WEN_DEFAULT),
         _ => return Err(usage()),
     };
-    let seconds: f64 = args.get(1).map_or(Ok(4.0), |s| s.parse().map_err(|_| usage()))?;
-    let passes: usize = args.get(2).map_or(Ok(1), |s| s.parse().map_err(|_| usage()))?;
-    let hs = match args.get(3).map(String::as_str) {
-        None => None,
-        Some("random") => Some(random_steps()),
-        Some(_) => return Err(usage()),
-    };
+    let (seconds, passes, hs) = bench::loop_args(&args, 4.0, usage)?;
     let motion = table_motion((seconds / H) as usize);
     let cfg = Building::uniform(10, Storey { hysteresis, ..STOREY_6_6HZ });
     let mut b = ShearBuilding::new(&cfg, 0.0, motion[0])?;

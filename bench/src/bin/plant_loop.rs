@@ -13,7 +13,7 @@
 //! recorded closed loop ([`bench::record`], DOB on), so every step sees what
 //! it sees in a real run. Prints the wall time per step of the fastest pass.
 
-use bench::{plant, random_steps, record, Specimen, H};
+use bench::{plant, record, Specimen, H};
 use std::time::{Duration, Instant};
 use table_physics::Plant;
 
@@ -36,13 +36,7 @@ fn main() -> Result<(), String> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let usage = || "usage: plant_loop SPECIMEN [SECONDS] [PASSES] [random]".to_string();
     let specimen = args.first().and_then(|s| Specimen::from_name(s)).ok_or_else(usage)?;
-    let seconds: f64 = args.get(1).map_or(Ok(40.0), |s| s.parse().map_err(|_| usage()))?;
-    let passes: usize = args.get(2).map_or(Ok(1), |s| s.parse().map_err(|_| usage()))?;
-    let hs = match args.get(3).map(String::as_str) {
-        None => None,
-        Some("random") => Some(random_steps()),
-        Some(_) => return Err(usage()),
-    };
+    let (seconds, passes, hs) = bench::loop_args(&args, 40.0, usage)?;
     let rec = record(specimen, true);
     let n = ((seconds / H) as usize).min(rec.commands.len());
     let mut p = plant(specimen);

@@ -3,8 +3,9 @@
 
 1. CPU seconds of one 40 s run (200 000 closed-loop steps, the bare table,
    preset tuned, DOB on) in a Dask worker: the step loop alone
-   (`native.run_closed_loop` / `cosim.run_closed_loop`, time.thread_time
-   around the call: loading and instantiating the FMUs included) and the
+   (`native.run_closed_loop` with the columns a sweep task keeps /
+   `cosim.run_closed_loop`, time.thread_time around the call: loading and
+   instantiating the FMUs included) and the
    whole sweep task (`runs.run_bare`: the run, its two Welch PSDs and metrics;
    the row's cpu_s). Native and Python runs alternate, in one worker of a
    LocalCluster(2 workers, 1 thread), so that the machine's load hits both alike.
@@ -46,9 +47,11 @@ def one_run(plant, ctrl, master):
     run = runs.Run(duration_s=40.0, compensator="dob")
     n = int(round(run.duration_s / cosim.H))
     args = (local_path(plant), local_path(ctrl), run.plant_start(), run.ctrl_start(), n)
-    loop = native.run_closed_loop if master == "native" else cosim.run_closed_loop
     c0, t0 = time.thread_time(), time.perf_counter()
-    loop(*args)
+    if master == "native":  # the columns a sweep task keeps, as runs.run_bare asks for them
+        native.run_closed_loop(*args, record=runs.USED)
+    else:
+        cosim.run_closed_loop(*args)
     cpu, wall = time.thread_time() - c0, time.perf_counter() - t0
     row = runs.run_bare(plant, ctrl, run, master=master)["row"]
     if row["error"] or row["master"] != master:

@@ -239,7 +239,9 @@ def native_sweep_rows(path, before):
     nat, py = r["per_run"]["native"], r["per_run"]["python"]
     ok = " ✓" if nat["loop_cpu_s"] <= 0.1 else " ✗"
     lines = [f"| **Sweeps: one 40 s run in a Dask worker (bench/native_sweep.py)** | | |{pad}",
-             f"| native master (shaketable_native), CPU of the run; Python loop {py['loop_cpu_s']:.2f} s "
+             f"| native master (shaketable_native, keeping the 5 columns a sweep task uses), CPU of the run "
+             f"(median of {len(nat['loop_cpu_s_all'])}, range {min(nat['loop_cpu_s_all']):.3f}–"
+             f"{max(nat['loop_cpu_s_all']):.3f} s); Python loop {py['loop_cpu_s']:.2f} s "
              f"({r['per_run']['loop_cpu_ratio']:.1f}× the native); whole task {nat['task_cpu_s']:.2f} s "
              f"| {nat['loop_cpu_s']:.3f} s{ok} | ≤ 0.1 s |{pad}"]
     if "sweep" in r:

@@ -50,21 +50,26 @@ def choose(master=None):
     return master
 
 
-def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, master="gauss-seidel", h=cosim.H):
+def run_closed_loop(plant_path, ctrl_path, plant_start, ctrl_start, n_steps, master="gauss-seidel", h=cosim.H,
+                    record=None):
     """Plant + controller for n_steps communication steps of h, in Rust.
 
     The result has the keys of `cosim.run_closed_loop`'s (its PLANT_OUT and
     CTRL_OUT columns, 't', 'wall_s', 'warnings'); RuntimeError carries the
-    master's message when an FMI call fails.
+    master's message when an FMI call fails. `record`: the names of the
+    columns to return (of PLANT_OUT and CTRL_OUT; None: all of them). Every
+    column is stepped alike; a shorter list only saves the memory of the
+    others (a 40 s run's column is 1.6 MB).
     """
     if _ext is None:
         raise RuntimeError(f"native.run_closed_loop: {UNAVAILABLE}")
+    wanted = list(cosim.PLANT_OUT + cosim.CTRL_OUT) if record is None else [str(x) for x in record]
     r = _ext.run_closed_loop(str(plant_path), str(ctrl_path), dict(plant_start or {}), dict(ctrl_start or {}),
-                             int(n_steps), float(h), master)
+                             int(n_steps), float(h), master, wanted)
     # A writable array over the bytearray (no copy); each column a contiguous row of it.
     data = np.frombuffer(r["data"], dtype=np.float64).reshape(len(r["names"]), int(n_steps))
     out = {name: data[i] for i, name in enumerate(r["names"])}
-    missing = set(cosim.PLANT_OUT + cosim.CTRL_OUT) - set(out)
+    missing = set(wanted) - set(out)
     if missing:
         raise RuntimeError(f"native.run_closed_loop: the extension did not record {sorted(missing)}; "
                            f"it is older than this package: rebuild it with tests/setup-python.sh")

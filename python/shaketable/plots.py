@@ -202,7 +202,11 @@ def compensator_panels(by, stem, metric, mr_log, subtitle, formats=("png", "svg"
 
 def _save(fig, stem, formats, dpi):
     files = []
-    for ext in formats:
+    for i, ext in enumerate(formats):
+        if i == 1:
+            # The layout the first format's draw found holds for the others (it is
+            # in points, whatever the dpi): laying out again would double the time.
+            fig.set_layout_engine("none")
         p = stem.parent / f"{stem.name}.{ext}"
         kw = {"dpi": dpi} if ext == "png" else {}
         if ext == "svg":

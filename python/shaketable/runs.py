@@ -149,6 +149,20 @@ class Run:
         return asdict(self)
 
 
+# The reference's PSD by the reference's sha256: every run of a signal in a
+# worker has the same reference, so its Welch PSD is computed once.
+_REFERENCE_PSD = {}
+
+
+def _reference_psd(r, sha):
+    got = _REFERENCE_PSD.get(sha)
+    if got is None:
+        if len(_REFERENCE_PSD) >= 8:  # a sweep has a few signals; stay bounded if it has many
+            _REFERENCE_PSD.clear()
+        got = _REFERENCE_PSD[sha] = spectra.psd(r)
+    return got
+
+
 def _deviation(prefix, f, p, p_ref):
     m = spectra.deviation_metrics_psd(f, p, p_ref)
     return {
@@ -175,12 +189,17 @@ def which_master(run, master=None):
     return native.choose(master)
 
 
+# The columns a run's row is made of.
+USED = ["table_acceleration", "acceleration_reference_used", "valve_command", "piston_displacement", "specimen_force"]
+
+
 def _simulate(plant, ctrl, run, m_t, master=None):
     """Run the closed loop (Gauss-Seidel, h = Ts) for the record of the signal."""
     n = int(round(run.duration_s / cosim.H))
     used = which_master(run, master)
     if used == "native":
-        out = native.run_closed_loop(local_path(plant), local_path(ctrl), run.plant_start(m_t), run.ctrl_start(), n)
+        out = native.run_closed_loop(local_path(plant), local_path(ctrl), run.plant_start(m_t), run.ctrl_start(), n,
+                                     record=USED)
     else:
         out = cosim.run_closed_loop(local_path(plant), local_path(ctrl), run.plant_start(m_t), run.ctrl_start(), n,
                                     specimen=run.python_specimen(m_t))
@@ -242,7 +261,7 @@ def run_bare(plant, ctrl, run, m_t=M_T, master=None):
         if not row["finite"]:
             raise FloatingPointError("the bare table's response is not finite")
         f, p = spectra.psd(a)
-        _, p_ref = spectra.psd(r)
+        _, p_ref = _reference_psd(r, row["reference_sha256"])
         row.update(_deviation("vs_bare", f, p, p))  # zero by definition
         row.update(_deviation("vs_ref", f, p, p_ref))
         row["nrmse_vs_ref"] = spectra.nrmse(a, r)
@@ -264,7 +283,7 @@ def run_specimen(plant, ctrl, run, bare, m_t=M_T, master=None):
         a, r, row = _simulate(plant, ctrl, run, m_t, master)
         if row["finite"]:
             f, p = spectra.psd(a)
-            _, p_ref = spectra.psd(r)
+            _, p_ref = _reference_psd(r, row["reference_sha256"])
             if not np.array_equal(f, bare["f"]):
                 raise RuntimeError("the bare reference has other PSD bins")
             row.update(_deviation("vs_bare", f, p, bare["psd"]))

@@ -18,12 +18,11 @@ use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 use std::time::{Instant, SystemTime};
 
-/// What one run records: the names, every column's values one after the
-/// other (column-major, native-endian f64), the stepping loop's wall time and
-/// the warnings the FMUs logged.
+/// What one run records: the names, their columns, the stepping loop's wall
+/// time and the warnings the FMUs logged.
 struct Recorded {
     names: Vec<&'static str>,
-    data: Vec<u8>,
+    columns: Vec<Vec<f64>>,
     wall_s: f64,
     warnings: Vec<String>,
 }
@@ -109,11 +108,36 @@ fn clear_cache() {
     LOADED.lock().unwrap_or_else(|e| e.into_inner()).clear();
 }
 
+/// The variables the master reads at each exchange (plant's, then
+/// controller's), and the positions among them of those `record` asks for,
+/// in `record`'s order (all of them for `None`).
+fn chosen(record: Option<&[String]>) -> Result<(Vec<&'static str>, Vec<usize>), String> {
+    let (p, c, _) = runner::master::recorded(false).map_err(|e| format!("{e:#}"))?;
+    let names: Vec<&'static str> = p.into_iter().chain(c).collect();
+    let Some(record) = record else {
+        let all = (0..names.len()).collect();
+        return Ok((names, all));
+    };
+    let mut at = Vec::with_capacity(record.len());
+    for r in record {
+        let Some(i) = names.iter().position(|n| n == r) else {
+            return Err(format!("record: {r:?} is not a recorded variable (recorded: {})", names.join(", ")));
+        };
+        if at.contains(&i) {
+            return Err(format!("record: {r:?} is named twice"));
+        }
+        at.push(i);
+    }
+    Ok((names, at))
+}
+
+#[allow(clippy::too_many_arguments)]
 fn run(
     plant: &Path,
     controller: &Path,
     plant_start: &[(String, String)],
     ctrl_start: &[(String, String)],
+    (all, at): (&[&'static str], &[usize]),
     n_steps: usize,
     h: f64,
     kind: MasterKind,
@@ -134,35 +158,38 @@ fn run(
         label: "native",
     };
     let mut st = Stepper::new(&setup)?;
-    let names: Vec<&'static str> = st.names.0.iter().chain(st.names.1.iter()).copied().collect();
-    let mut data = vec![0u8; 8 * names.len() * n_steps];
+    let n_plant = st.y_p.len();
+    // One column per variable, filled in step order: only the asked-for ones
+    // are kept, so a sweep that uses five signals writes five.
+    let mut columns: Vec<Vec<f64>> = at.iter().map(|_| Vec::with_capacity(n_steps)).collect();
     let began = Instant::now();
     for n in 0..n_steps {
         st.exchange(n)?;
-        for (j, &v) in st.y_p.iter().chain(st.y_c.iter()).enumerate() {
-            let at = 8 * (j * n_steps + n);
-            data[at..at + 8].copy_from_slice(&v.to_ne_bytes());
+        for (c, &i) in columns.iter_mut().zip(at) {
+            c.push(if i < n_plant { st.y_p[i] } else { st.y_c[i - n_plant] });
         }
         st.do_step(n, n_steps)?;
     }
     let wall_s = began.elapsed().as_secs_f64();
     let warnings = st.finish()?;
-    Ok(Recorded { names, data, wall_s, warnings })
+    Ok(Recorded { names: at.iter().map(|&i| all[i]).collect(), columns, wall_s, warnings })
 }
 
-/// run_closed_loop(plant, controller, plant_start, ctrl_start, n_steps, h, master="gauss-seidel")
+/// run_closed_loop(plant, controller, plant_start, ctrl_start, n_steps, h, master="gauss-seidel", record=None)
 ///
 /// Plant + controller for `n_steps` communication steps of `h` s, through
 /// the runner's master. `plant`, `controller`: paths of ShakingTable.fmu and
 /// DobController.fmu; `plant_start`, `ctrl_start`: name → value (bool, int,
 /// float, or str: an enumeration item by name), set after
-/// fmi2SetupExperiment. Returns a dict: `names` (the recorded variables),
+/// fmi2SetupExperiment; `record`: the variables to keep (a list of names,
+/// in the order wanted; None: every one the master reads). Returns a dict:
+/// `names` (the recorded variables),
 /// `data` (a bytearray of len(names)·n_steps native-endian float64, one
 /// column after the other), `wall_s` (the stepping loop's wall time),
 /// `warnings` (the FMUs' warnings, one a line). Raises RuntimeError with the
 /// master's message when a call fails, ValueError/TypeError for bad arguments.
 #[pyfunction]
-#[pyo3(signature = (plant, controller, plant_start, ctrl_start, n_steps, h, master = "gauss-seidel"))]
+#[pyo3(signature = (plant, controller, plant_start, ctrl_start, n_steps, h, master = "gauss-seidel", record = None))]
 #[allow(clippy::too_many_arguments)]
 fn run_closed_loop<'py>(
     py: Python<'py>,
@@ -173,6 +200,7 @@ fn run_closed_loop<'py>(
     n_steps: i64,
     h: f64,
     master: &str,
+    record: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     const CALL: &str = "shaketable_native.run_closed_loop";
     let value_error = |m: String| pyo3::exceptions::PyValueError::new_err(format!("{CALL}: {m}"));
@@ -189,14 +217,23 @@ fn run_closed_loop<'py>(
     }
     let n_steps = usize::try_from(n_steps).map_err(|e| value_error(format!("n_steps = {n_steps}: {e}")))?;
     let (ps, cs) = (settings(CALL, plant_start)?, settings(CALL, ctrl_start)?);
+    let (all, at) = chosen(record.as_deref()).map_err(value_error)?;
     // The GIL is released while the FMUs step: other Python threads (a Dask
     // worker's) go on meanwhile.
     let rec = py
-        .detach(|| run(&plant, &controller, &ps, &cs, n_steps, h, kind))
+        .detach(|| run(&plant, &controller, &ps, &cs, (&all, &at), n_steps, h, kind))
         .map_err(|e| PyRuntimeError::new_err(format!("{CALL}: {e:#}")))?;
     let out = PyDict::new(py);
     out.set_item("names", rec.names)?;
-    out.set_item("data", PyByteArray::new(py, &rec.data))?;
+    // The columns one after the other, as native-endian float64.
+    let len = 8 * rec.columns.iter().map(Vec::len).sum::<usize>();
+    let data = PyByteArray::new_with(py, len, |bytes| {
+        for (chunk, v) in bytes.chunks_exact_mut(8).zip(rec.columns.iter().flatten()) {
+            chunk.copy_from_slice(&v.to_ne_bytes());
+        }
+        Ok(())
+    })?;
+    out.set_item("data", data)?;
     out.set_item("wall_s", rec.wall_s)?;
     out.set_item("warnings", rec.warnings.join("\n"))?;
     Ok(out)

@@ -66,6 +66,21 @@ def test_jacobi_bit_identical(plant_fmu, controller_fmu):
 
 
 @needs_native
+def test_record_keeps_the_columns_asked_for_bit_for_bit(plant_fmu, controller_fmu):
+    """`record` changes what is kept, not what is stepped: its columns are the full run's."""
+    args = (plant_fmu, controller_fmu, POINTS[1].plant_start(), POINTS[1].ctrl_start(), N)
+    full = native.run_closed_loop(*args)
+    kept = native.run_closed_loop(*args, record=runs.USED)
+    assert set(kept) - {"t", "wall_s", "warnings"} == set(runs.USED)
+    for name in runs.USED:
+        assert np.array_equal(kept[name], full[name]), name
+    with pytest.raises(ValueError, match=r'record: "table_jerk" is not a recorded variable \(recorded: .*valve_command'):
+        native.run_closed_loop(*args, record=["valve_command", "table_jerk"])
+    with pytest.raises(ValueError, match=r'record: "valve_command" is named twice'):
+        native.run_closed_loop(*args, record=["valve_command", "valve_command"])
+
+
+@needs_native
 def test_fmi3_archives_by_path_give_the_fmi2_run_bit_for_bit(plant_fmu, controller_fmu):
     """The native master takes the FMI 3.0 archives (target/fmu/fmi3/) by their paths: it reads the version from
     each modelDescription.xml. Same models, same calls: the same bits."""

@@ -552,8 +552,7 @@ impl<M: Model> Instance<M> {
     #[inline]
     fn check_outputs_finite(&self, call: Call) -> Result<(), String> {
         let v = &self.s.values;
-        let finite = |run: &(usize, usize)| v.real[run.0..run.1].iter().fold(true, |all, x| all & x.is_finite());
-        if self.calculated_runs.iter().all(finite) {
+        if self.calculated_runs.iter().all(|&(lo, hi)| all_finite(&v.real[lo..hi])) {
             return Ok(());
         }
         self.non_finite_output(call)
@@ -729,5 +728,41 @@ impl<M: Model> Instance<M> {
     pub fn restore(&mut self, s: &Snapshot<M>) -> CallResult {
         self.s = s.clone();
         Ok(fmi2Status::fmi2OK)
+    }
+}
+
+/// Whether every value is finite: x · 0 is ±0 for a finite x and NaN for an
+/// infinite or NaN one, and a NaN makes the sum NaN. Four sums, so that the
+/// compiler packs them (SSE2): the check runs after every calculation.
+#[inline]
+fn all_finite(xs: &[f64]) -> bool {
+    let mut acc = [0.0f64; 4];
+    let mut chunks = xs.chunks_exact(4);
+    for c in &mut chunks {
+        for (a, x) in acc.iter_mut().zip(c) {
+            *a += x * 0.0;
+        }
+    }
+    let tail: f64 = chunks.remainder().iter().map(|x| x * 0.0).sum();
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail == 0.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::all_finite;
+
+    #[test]
+    fn all_finite_finds_any_non_finite_value_at_any_position() {
+        let finite = [0.0, -0.0, 1.0, -1e308, f64::MAX, f64::MIN_POSITIVE, 5e-324, 3.5, -2.25];
+        for n in 0..=finite.len() {
+            assert!(all_finite(&finite[..n]), "{n} finite values");
+            for at in 0..n {
+                for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+                    let mut xs = finite[..n].to_vec();
+                    xs[at] = bad;
+                    assert!(!all_finite(&xs), "{bad} at {at} of {n}");
+                }
+            }
+        }
     }
 }

@@ -33,7 +33,9 @@ def _simulate(directory, model):
 
 
 @pytest.mark.skipif(os.environ.get("SHAKETABLE_PORTABLE") != "1",
-                    reason="the archives are the host build's (tests/run.sh packages with --portable)")
+                    reason="needs the portable archives: tests/run.sh builds them and sets SHAKETABLE_PORTABLE=1; "
+                           "alone, run `cargo run --release -p packaging -- --portable` and then this file with "
+                           "SHAKETABLE_PORTABLE=1")
 @pytest.mark.parametrize("model", FMUS)
 def test_portable_and_host_binaries_agree_bit_for_bit(model, tmp_path):
     host = ROOT / "target" / "release" / f"lib{LIBS[model]}.so"

@@ -129,7 +129,7 @@ pub(crate) fn fits_pattern(a: &Mat) -> bool {
 /// A x through the nonzeros of [`PATTERN`] (a quarter of [`mat_vec`]'s work),
 /// for a matrix that [`fits_pattern`]; written out so that it compiles to
 /// straight-line code.
-#[inline]
+#[inline(always)]
 pub(crate) fn flow(a: &Mat, x: &Vec9) -> Vec9 {
     let e = |i: usize, j: usize| a[(i, j)] * x[j];
     Vec9::from([

@@ -12,11 +12,16 @@
 //! x(h) = x1 + Σ_{k≥1} dh^k/k! A^(k−1) w,   w = A x1 + b_v V + b_f F,   x1 = x(h_q)
 //! ```
 //!
-//! summed by Horner until the next term is below 2⁻⁵⁶ of the first, with A
-//! applied through its 21 possible nonzeros only ([`crate::model::flow`]).
-//! The series converges like ν^k/k! with ν = ‖B‖₁ |dh| ≤ 0.003 at 0.2 ms (B
-//! the balanced A, whose 1-norm bounds A's spectral radius), so at most six
-//! terms reach rounding (5.2 on average for steps uniform in [0.1, 0.2] ms).
+//! summed by Horner, with A applied through its 21 possible nonzeros only
+//! ([`crate::model::flow`]). The series converges like ν^k/k! with
+//! ν = ‖B‖₁ |dh| ≤ 0.0019 at 0.2 ms (B the balanced A, whose 1-norm bounds
+//! A's spectral radius). It stops at the fewest k with ν^k/k! ≤ 2⁻⁴⁰: the
+//! first term dropped is then below 2⁻⁴⁰/(k+1) of dh·w, and dh·w is at most
+//! about dh/h ≤ 2⁻⁸ of the step's change, so the cut errs by less than 2⁻⁵⁰
+//! of that change, under the exponential's own rounding (1.4e-15 of the
+//! state in the test below, the same with the cut at 2⁻⁵⁶; a cut at 2⁻³²
+//! shows, 7.6e-14). That is at most four terms (3.9 on average for steps
+//! uniform in [0.1, 0.2] ms).
 //! A binade's 128 quanta cost 128 exponentials once (about 1.3 ms).
 
 use crate::discretise::Discretisation;
@@ -29,8 +34,8 @@ use nalgebra::SVector;
 pub(crate) const QUANT_BITS: u32 = 7;
 /// Series terms allowed before the exact exponential of h is used instead.
 const MAX_TERMS: usize = 24;
-/// Relative size of the last term kept.
-const CUT: f64 = 1.0 / (1u64 << 56) as f64;
+/// Bound on ν^k/k! for the last term kept (see the module's text).
+const CUT: f64 = 1.0 / (1u64 << 40) as f64;
 /// Binades of h kept (each up to 128 entries of 800 bytes, 3 kB with the
 /// Hermite series of a specimen with an element); emptied when full.
 const MAX_BINADES: usize = 16;
@@ -118,7 +123,11 @@ pub(crate) struct Split<'a> {
 }
 
 impl Split<'_> {
-    /// A y, through A's nonzeros where they fit the pattern.
+    /// A y, through A's nonzeros where they fit the pattern. Inlined into
+    /// the series' loop: a call returns its vector through memory, and the
+    /// next term's packed loads of it wait on the scalar stores (a varying
+    /// plant step took 124 ns with the call, 111 ns without).
+    #[inline(always)]
     pub fn a(&self, m: &LinearModel, y: &Vec9) -> Vec9 {
         if self.sparse {
             flow(&m.a, y)
@@ -192,6 +201,7 @@ impl Varying {
 
 /// `x1` carried over `dh` along ẏ = rate(y), whose linear part is `a`:
 /// x1 + Σ_{k≥1} dh^k/k! a^(k−1)(rate(x1)), summed by Horner over `terms` terms.
+#[inline(always)]
 pub(crate) fn extend<const D: usize>(
     x1: &SVector<f64, D>,
     dh: f64,
@@ -244,8 +254,8 @@ mod tests {
     use crate::model::LinearModel;
 
     /// A step of h by the split equals the exponential of h itself to
-    /// rounding: the series is cut at 2⁻⁵⁶ of its first term, and the
-    /// exponential's own rounding is about 1e-14 relative (see cache.rs).
+    /// rounding: 1.4e-15 measured, the exponential's own rounding; the
+    /// series cut at 2⁻³² instead of 2⁻⁴⁰ would differ by 7.6e-14.
     #[test]
     fn a_split_step_is_the_exact_step() {
         let m = LinearModel::new(&crate::PlantParams::default(), &crate::SPECIMEN_6_6HZ.specimen());
@@ -263,7 +273,7 @@ mod tests {
                 worst = worst.max((got[i] - want[i]).abs() / scale);
             }
         }
-        assert!(worst < 1e-13, "worst relative difference {worst:e}");
+        assert!(worst < 1e-14, "worst relative difference {worst:e}");
         let entries = v.entries();
         assert!(entries <= 2 << QUANT_BITS, "{entries} entries for steps in two binades");
     }

@@ -195,9 +195,9 @@ mod tests {
     }
 
     /// A linear building's varying sub-step equals the exponential of h
-    /// itself to rounding: the series is cut at 2⁻⁵⁶ of its first term,
-    /// and the exponential's own rounding is about 1e-14 relative (1.1e-15
-    /// measured); two binades of quanta at most.
+    /// itself to rounding: the exponential's own rounding is about 1e-14
+    /// relative (1.3e-15 measured, as with the series cut at 2⁻⁵⁶ instead of
+    /// 2⁻⁴⁰; 2.3e-13 cut at 2⁻²⁴); two binades of quanta at most.
     #[test]
     fn a_varying_linear_step_is_the_exponential_of_h() {
         let m = model(false);
@@ -211,7 +211,7 @@ mod tests {
             let d = Disc::new(&m, h);
             diff = diff.max(worst(&got, &(d.phi * x + d.g_a * acc), &x));
         }
-        assert!(diff < 1e-13, "worst relative difference {diff:e}");
+        assert!(diff < 1e-14, "worst relative difference {diff:e}");
         let entries = cache.varying.entries();
         assert!(entries <= 2 << 6, "{entries} exponentials for steps in two binades");
     }
@@ -219,7 +219,8 @@ mod tests {
     /// Each storey's weights and kinematic projections at h from the series
     /// equal those of the exponential of h itself, over [0.1, 0.2] ms, to
     /// that exponential's rounding (6.6e-15 of each vector's largest entry
-    /// measured, 3.0e-15 for the projections; the series is cut at 2⁻⁵⁶).
+    /// measured, 3.0e-15 for the projections; the same with the series cut
+    /// at 2⁻⁵⁶ instead of 2⁻⁴⁰).
     #[test]
     fn the_series_gives_the_weights_of_the_exponential() {
         let m = model(true);

@@ -4,27 +4,30 @@
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
+# Each phase says when it began (seconds since the start), so a slow one shows.
+phase() { echo "== $1 (at ${SECONDS} s)"; }
 
-echo "== Formatting and lints (cargo fmt, clippy with warnings as errors)"
+phase "Formatting and lints (cargo fmt, clippy with warnings as errors)"
 cargo fmt --all -- --check
 cargo clippy --workspace --all-targets --release -- -D warnings
 
-echo "== Python environment"
+phase "Python environment"
 tests/setup-python.sh
 
-echo "== Packaging the FMUs (portable: glibc 2.17, with cargo-zigbuild from .venv)"
+phase "Packaging the FMUs (portable: glibc 2.17, with cargo-zigbuild from .venv)"
 cargo run --release -p packaging -- --portable
 # packaging/tests/platforms.rs then holds every binary to the glibc 2.17 floor.
 export SHAKETABLE_PORTABLE=1
 
-echo "== Rust tests"
+phase "Rust tests"
 cargo test --workspace --release
 
-echo "== Host libraries, and a reproducible build (DobController's library built twice)"
+phase "Host libraries, and a reproducible build (DobController's library built twice)"
 packaging/reproducible.sh
 
-echo "== Valgrind memcheck (conformance misuse suite)"
+phase "Valgrind memcheck (conformance misuse suite)"
 conformance/valgrind.sh
 
-echo "== Python tests"
+phase "Python tests"
 .venv/bin/python -m pytest tests/python -q -p no:cacheprovider
+echo "== All tests passed in ${SECONDS} s"

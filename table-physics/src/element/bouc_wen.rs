@@ -141,7 +141,11 @@ impl BoucWen {
             (s, 1.0)
         } else if n == 2.0 {
             (s * s, 2.0 * s)
-        } else if n == n.round() && n <= 64.0 {
+        } else if n <= 64.0 && n == f64::from(n as i32) {
+            // Integer n, found by a conversion (one instruction). n.round()
+            // is a library call on baseline x86-64, and the compiler hoisted
+            // it above the n = 1 test: every evaluation paid the call and the
+            // spilling of the iteration's registers around it.
             let k = n as i32;
             (s.powi(k), n * s.powi(k - 1))
         } else {

@@ -77,6 +77,8 @@ ROWS = [
     ("states/setFMUstate/controller/linear-6.6Hz+dob", "fmi2SetFMUstate, controller", 10_000),
     ("states/getFMUstate/plant/bouc-wen+dob", "fmi2GetFMUstate, plant, Bouc–Wen specimen", 10_000),
     ("states/setFMUstate/plant/bouc-wen+dob", "fmi2SetFMUstate, plant, Bouc–Wen specimen", 10_000),
+    ("states/getFMUstate/plant-after-random-steps/bouc-wen+dob", "fmi2GetFMUstate, plant, Bouc–Wen, after 20,000 steps of random h", 10_000),
+    ("states/setFMUstate/plant-after-random-steps/bouc-wen+dob", "fmi2SetFMUstate, plant, Bouc–Wen, after 20,000 steps of random h", 10_000),
     ("variable_step/fixed/linear-6.6Hz", "plant fmi2DoStep, h = 0.2 ms, 6.6 Hz specimen", None),
     ("variable_step/random/linear-6.6Hz", "plant fmi2DoStep, h random in [0.1, 0.2] ms, 6.6 Hz specimen", "2x:variable_step/fixed/linear-6.6Hz"),
     ("variable_step/fixed/external", "plant fmi2DoStep, h = 0.2 ms, external specimen", None),

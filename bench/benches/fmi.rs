@@ -123,6 +123,18 @@ fn states(c: &mut Criterion) {
         }
         lp.check().unwrap();
     }
+    // After 20,000 steps of a variable-step master, which leave a few hundred
+    // quantized exponentials in the plant's cache: a state shares them.
+    let sc = Scenario::new(Specimen::BoucWen, true);
+    let mut lp = loop_at(&sc, ONE_SECOND);
+    lp.variable_steps_chunk(20_000, &bench::random_steps(), &mut (0, 0.0));
+    g.bench_function(BenchmarkId::new("getFMUstate/plant-after-random-steps", sc.name()), |b| {
+        b.iter(|| lp.get_state(0))
+    });
+    g.bench_function(BenchmarkId::new("setFMUstate/plant-after-random-steps", sc.name()), |b| {
+        b.iter(|| lp.set_state(0))
+    });
+    lp.check().unwrap();
     g.finish();
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../target/bench");
     let _ = std::fs::create_dir_all(&dir);

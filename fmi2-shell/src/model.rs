@@ -23,12 +23,18 @@ impl Values {
     /// The start values of the table.
     pub fn from_start(info: &ModelInfo) -> Self {
         use model_description::Kind;
-        let n = info.variables.iter().map(|v| v.vr as usize + 1).max().unwrap_or(0);
+        // Each table reaches the largest value reference of its own kind
+        // only: an FMU state copies them all, and a table without strings
+        // would otherwise hold a few hundred empty ones.
+        let upto = |of: fn(&Kind) -> bool| {
+            info.variables.iter().filter(|v| of(&v.kind)).map(|v| v.vr as usize + 1).max().unwrap_or(0)
+        };
+        let n = upto(|_| true);
         let mut v = Values {
-            real: vec![0.0; n],
-            integer: vec![0; n],
-            boolean: vec![false; n],
-            string: vec![String::new(); n],
+            real: vec![0.0; upto(|k| matches!(k, Kind::Real { .. }))],
+            integer: vec![0; upto(|k| matches!(k, Kind::Integer { .. } | Kind::Enumeration { .. }))],
+            boolean: vec![false; upto(|k| matches!(k, Kind::Boolean { .. }))],
+            string: vec![String::new(); upto(|k| matches!(k, Kind::String { .. }))],
             set_after_init: vec![false; n],
         };
         for var in info.variables {

@@ -151,7 +151,8 @@ impl<T> Lru<T> {
 }
 
 /// Canonical and exact discretisations, and the balanced model for short
-/// pieces (see [`crate::taylor`]).
+/// pieces (see [`crate::taylor`]), held in place so that a step allocates
+/// nothing; a clone shares the quanta of varying steps ([`crate::varying`]).
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Cache {
     canonical: Lru<Canonical>,

@@ -28,6 +28,7 @@ use crate::discretise::Discretisation;
 use crate::hermite_series::HermiteSeries;
 use crate::model::{fits_pattern, flow, mat_vec, LinearModel, Vec9, N};
 use nalgebra::SVector;
+use std::sync::{Arc, OnceLock};
 
 /// Mantissa bits kept in the plant's h_q (the building keeps fewer: its
 /// quanta are a hundred times larger).
@@ -51,11 +52,20 @@ pub(crate) fn quantized(h: f64, bits: u32) -> f64 {
 /// `BITS` mantissa bits, so a look-up is a short scan and an index.
 /// At most `MAX` binades are held; a new one past them empties the table
 /// (what an entry holds depends on h_q alone, so emptying changes no bits).
-#[derive(Clone, Debug)]
+/// A clone shares the binades, entries made later included: an FMU state
+/// costs a pointer per binade instead of a copy of every quantum (up to
+/// megabytes).
+#[derive(Debug)]
 pub(crate) struct Quanta<T, const MAX: usize, const BITS: u32> {
-    binades: Vec<(u64, Vec<Option<T>>)>,
+    binades: Vec<(u64, Arc<[OnceLock<T>]>)>,
     /// The binade of the last look-up, tried first.
     last: usize,
+}
+
+impl<T, const MAX: usize, const BITS: u32> Clone for Quanta<T, MAX, BITS> {
+    fn clone(&self) -> Self {
+        Quanta { binades: self.binades.clone(), last: self.last }
+    }
 }
 
 impl<T, const MAX: usize, const BITS: u32> Default for Quanta<T, MAX, BITS> {
@@ -67,7 +77,7 @@ impl<T, const MAX: usize, const BITS: u32> Default for Quanta<T, MAX, BITS> {
 impl<T, const MAX: usize, const BITS: u32> Quanta<T, MAX, BITS> {
     /// The slot of the quantized step `hq` (empty when not yet made).
     #[inline]
-    pub fn slot(&mut self, hq: f64) -> &mut Option<T> {
+    pub fn slot(&mut self, hq: f64) -> &OnceLock<T> {
         let (binade, slot) = (hq.to_bits() >> 52, ((hq.to_bits() >> (52 - BITS)) & ((1 << BITS) - 1)) as usize);
         let last = self.binades.get(self.last).filter(|(k, _)| *k == binade).map(|_| self.last);
         let b = match last.or_else(|| self.binades.iter().position(|(k, _)| *k == binade)) {
@@ -76,18 +86,18 @@ impl<T, const MAX: usize, const BITS: u32> Quanta<T, MAX, BITS> {
                 if self.binades.len() >= MAX {
                     self.binades.clear();
                 }
-                self.binades.push((binade, (0..1 << BITS).map(|_| None).collect()));
+                self.binades.push((binade, (0..1 << BITS).map(|_| OnceLock::new()).collect()));
                 self.binades.len() - 1
             }
         };
         self.last = b;
-        &mut self.binades[b].1[slot]
+        &self.binades[b].1[slot]
     }
 
     /// The entries held.
     #[cfg(test)]
     pub fn entries(&self) -> usize {
-        self.binades.iter().map(|(_, e)| e.iter().flatten().count()).sum()
+        self.binades.iter().map(|(_, e)| e.iter().filter(|q| q.get().is_some()).count()).sum()
     }
 }
 
@@ -103,10 +113,12 @@ pub(crate) struct Varying {
 /// The discretisation at a quantized step h_q, Hermite weights included
 /// (the degrading specimen's force needs them), and for a specimen with an
 /// element the weights' series about h_q.
-#[derive(Clone, Debug)]
+#[derive(Debug)]
 struct Quantum {
     d: Discretisation,
-    hermite: Option<HermiteSeries<N>>,
+    /// Made at the first step that asks for it (`None`: the series cannot
+    /// serve this quantum).
+    hermite: OnceLock<Option<HermiteSeries<N>>>,
 }
 
 /// A step h split as h_q + dh: the exact discretisation at h_q, dh, and how
@@ -156,15 +168,17 @@ impl Varying {
         let dh = h - hq;
         let terms = terms(norm1 * dh.abs())?;
         let sparse = *self.sparse.get_or_insert_with(|| fits_pattern(&m.a));
-        let q = self.quanta.slot(hq).get_or_insert_with(|| Quantum { d: Discretisation::new(m, hq), hermite: None });
-        if hermite && q.hermite.is_none() {
+        let q =
+            self.quanta.slot(hq).get_or_init(|| Quantum { d: Discretisation::new(m, hq), hermite: OnceLock::new() });
+        let series = || {
             let d = &q.d;
-            q.hermite = series_terms(norm1, hq, QUANT_BITS).map(|k| {
+            series_terms(norm1, hq, QUANT_BITS).map(|k| {
                 let weights = [d.h00, d.h10, d.h01, d.h11];
                 HermiteSeries::new(weights, &d.g_f, d.h, &m.b_f, |y| mat_vec(&m.a, y), k)
-            });
-        }
-        Some(Split { d: &q.d, dh, terms, hermite: q.hermite.as_ref().filter(|_| hermite), sparse })
+            })
+        };
+        let hermite = if hermite { q.hermite.get_or_init(series).as_ref() } else { None };
+        Some(Split { d: &q.d, dh, terms, hermite, sparse })
     }
 
     /// The exponentials held.

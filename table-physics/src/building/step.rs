@@ -137,19 +137,12 @@ impl BuildingModel {
 
 /// The discretisation of the last sub-step length, and the quanta of
 /// varying sub-steps.
-#[derive(Debug, Default)]
+/// A clone shares both (an entry depends on the step length alone, so
+/// sharing changes no bits).
+#[derive(Clone, Debug, Default)]
 pub(crate) struct StepCache {
     last: Option<Arc<Disc>>,
     pub(super) varying: Varying,
-}
-
-impl Clone for StepCache {
-    /// The last discretisation is shared; the quanta are not copied (up to
-    /// megabytes, see [`super::varying`]): a clone makes them again on
-    /// demand, from the step length alone, so it continues bit for bit.
-    fn clone(&self) -> Self {
-        StepCache { last: self.last.clone(), varying: Varying::default() }
-    }
 }
 
 /// The building over one sub-step with the table acceleration held.

@@ -30,6 +30,7 @@ use super::disc::{Disc, Ends};
 use super::step::{BVec, BuildingModel, BuildingPiece, EndsOf, M, NS};
 use crate::hermite_series::HermiteSeries;
 use crate::varying::{extend, quantized, series_terms, terms, Quanta};
+use std::sync::OnceLock;
 
 /// Binades of h kept (each up to 64 quanta); emptied when full.
 const MAX_BINADES: usize = 4;
@@ -39,7 +40,7 @@ const MAX_BINADES: usize = 4;
 const QUANT_BITS: u32 = 6;
 
 /// The quanta of one building.
-#[derive(Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub(crate) struct Varying {
     quanta: Quanta<Quantum, MAX_BINADES, QUANT_BITS>,
 }
@@ -50,7 +51,9 @@ pub(crate) struct Varying {
 #[derive(Debug)]
 struct Quantum {
     d: Disc,
-    series: Option<Vec<HermiteSeries<NS>>>,
+    /// Made at the first step that asks for it (`None`: the series cannot
+    /// serve this quantum).
+    series: OnceLock<Option<Vec<HermiteSeries<NS>>>>,
 }
 
 /// The piece from its free response `y` and each storey's weights
@@ -85,8 +88,8 @@ impl Varying {
         let hq = quantized(h, QUANT_BITS);
         let dh = h - hq;
         let k = terms(m.norm1 * dh.abs())?;
-        let q = self.quanta.slot(hq).get_or_insert_with(|| Quantum { d: Disc::new(m, hq), series: None });
-        if series && q.series.is_none() {
+        let q = self.quanta.slot(hq).get_or_init(|| Quantum { d: Disc::new(m, hq), series: OnceLock::new() });
+        let make = || {
             let d = &q.d;
             let e = &d.ends;
             let most = series_terms(m.norm1, hq, QUANT_BITS)?;
@@ -95,9 +98,10 @@ impl Varying {
                 let w = [d.h00[j], d.h10[j], e.h01[j], e.h11[j]];
                 HermiteSeries::new(w, &(d.h00[j] + e.h01[j]), hq, &m.b_f[j], |y| m.flow(y), most)
             };
-            q.series = Some(m.active().map(of).collect());
-        }
-        (!series || q.series.as_ref().is_some_and(|s| s.iter().all(|s| k < s.terms()))).then_some((&*q, dh, k))
+            Some(m.active().map(of).collect())
+        };
+        let serves = !series || q.series.get_or_init(make).as_ref().is_some_and(|s| s.iter().all(|s| k < s.terms()));
+        serves.then_some((q, dh, k))
     }
 
     /// The state after a linear building's sub-step `h` from `u` with the
@@ -130,7 +134,7 @@ impl Varying {
             y = extend(&y, dh, k, |y| m.flow(y), |y| m.flow(y) + m.b_a * acc);
         }
         // One term more than the free response's, for the factor L of h10, h11.
-        let weights = m.active().zip(q.series.iter().flatten()).map(|(j, s)| (j, s.at(dh, k + 1)));
+        let weights = m.active().zip(q.series.get().into_iter().flatten().flatten()).map(|(j, s)| (j, s.at(dh, k + 1)));
         Some(assemble(m, y, acc, f0, fd0, weights))
     }
 
@@ -240,7 +244,7 @@ mod tests {
             let (q, dh, terms) = v.split(&m, h, true).expect("short step");
             let d = Disc::new(&m, h);
             let e = p.ends.get();
-            for (j, series) in m.active().zip(q.series.iter().flatten()) {
+            for (j, series) in m.active().zip(q.series.get().into_iter().flatten().flatten()) {
                 let [h00, h10, _, _] = series.at(dh, terms + 1);
                 for (g, want) in
                     [(&h00, &d.h00[j]), (&h10, &d.h10[j]), (&e.h01[j], &d.ends.h01[j]), (&e.h11[j], &d.ends.h11[j])]

@@ -292,6 +292,22 @@ mod tests {
         assert!(entries <= 2 << QUANT_BITS, "{entries} entries for steps in two binades");
     }
 
+    /// A clone (what an FMU state holds) shares the quanta instead of
+    /// copying them, and sees the entries made after it.
+    #[test]
+    fn a_clone_shares_the_quanta() {
+        let m = LinearModel::new(&crate::PlantParams::default(), &crate::SPECIMEN_6_6HZ.specimen());
+        let norm1 = crate::taylor::Balanced::new(&m).norm1();
+        let x = Vec9::from_fn(|i, _| 1e-3 * (i as f64 + 1.0));
+        let mut v = Varying::default();
+        let first = v.step(&m, norm1, 1.5e-4, &x, 0.3, 0.0).expect("short step");
+        let mut copy = v.clone();
+        assert!(Arc::ptr_eq(&v.quanta.binades[0].1, &copy.quanta.binades[0].1));
+        v.step(&m, norm1, 1.7e-4, &x, 0.3, 0.0).expect("short step");
+        assert_eq!((v.entries(), copy.entries()), (2, 2));
+        assert_eq!(copy.step(&m, norm1, 1.5e-4, &x, 0.3, 0.0), Some(first));
+    }
+
     /// Every specimen's A fits the pattern of the sparse product, which then
     /// equals the dense one to rounding (they sum in different orders).
     #[test]

@@ -5,9 +5,10 @@
 # specimens' cost per step (bench/opensees_cost.py), the
 # callgrind instruction counts and the runner's `paper` command, then writes
 # the table to target/bench/summary.md.
-# Takes about 5 minutes. Not part of tests/run.sh: speed is measured here only.
+# Takes about 9 minutes. Not part of tests/run.sh: speed is measured here only.
 #
 #   bench/run.sh                  # everything
+#   REFERENCE_FEEDTHROUGH_FMU=path/Feedthrough.fmu bench/run.sh   # and the C master against it
 #   bench/run.sh closed_loop      # only the criterion benchmarks matching a filter (no fmpy, no paper)
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -33,7 +34,13 @@ if [ $# -eq 0 ]; then
     .venv/bin/python bench/fmpy_overhead.py
 
     echo "== A C master: our pair against trivial C FMUs (bench/c_master.py)"
-    .venv/bin/python bench/c_master.py
+    counts=$(command -v valgrind >/dev/null && echo --instructions || true)
+    .venv/bin/python bench/c_master.py $counts
+    if [ -n "${REFERENCE_FEEDTHROUGH_FMU:-}" ]; then
+        .venv/bin/python bench/c_master.py $counts --trivial-fmu "$REFERENCE_FEEDTHROUGH_FMU"
+    else
+        echo "REFERENCE_FEEDTHROUGH_FMU is not set: no figures against the Reference FMUs' Feedthrough.fmu"
+    fi
 
     echo "== Sweeps: the native master against the Python loop (bench/native_sweep.py)"
     if .venv/bin/python -c "import shaketable_native" 2>/dev/null; then

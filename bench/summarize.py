@@ -213,22 +213,38 @@ def opensees_rows(bench, before):
 
 
 def c_master_rows(path, before):
-    """Our pair and each seat against the trivial pair under the C master (bench/c_master.py)."""
+    """Our pair and each seat against the trivial pair under the C master (bench/c_master.py); the
+    trivial seats hold trivial_fmu.c, or the FMU the file names (c_master_<FMU>.json, --trivial-fmu)."""
     if not path.exists():
         return []
     pad = " |" if before else ""
-    lines = [f"| **C master (bench/c-master/): our FMUs against trivial C FMUs, per 0.2 ms step** | | |{pad}"]
+    r_all = json.loads(path.read_text())
+    trivial = r_all.get("trivial", "bench/c-master/trivial_fmu.c")
+    if trivial.startswith("bench/"):
+        lines = [f"| **C master (bench/c-master/): our FMUs against trivial C FMUs, per 0.2 ms step** | | |{pad}"]
+        other = "trivial"
+    else:
+        lines = [f"| **C master (bench/c-master/): our FMUs against {trivial}, per 0.2 ms step** | | |{pad}"]
+        other = path.stem.removeprefix("c_master_")
     for key, what in (("quiet", "alone"), ("loaded", "beside two busy processes")):
-        r = json.loads(path.read_text()).get(key)
+        r = r_all.get(key)
         if r is None:
             continue
-        for name, ratio, goal in (("our pair", "pair_ratio", 1.1), ("our plant + trivial controller", "seat_plant_ratio", 1.0),
-                                  ("trivial plant + our controller", "seat_controller_ratio", 1.0)):
+        for name, ratio, goal in (("our pair", "pair_ratio", 1.1), (f"our plant + {other} controller", "seat_plant_ratio", 1.0),
+                                  (f"{other} plant + our controller", "seat_controller_ratio", 1.0)):
             ok = " ✓" if r[ratio] <= goal else " ✗"
             ns = {"pair_ratio": r["pair_ours"], "seat_plant_ratio": r["seat_plant"],
                   "seat_controller_ratio": r["seat_controller"]}[ratio]
-            lines.append(f"| {name}, {what}: {ns:.0f} ns/step against the trivial pair's {r['pair_trivial']:.0f} ns "
+            lines.append(f"| {name}, {what}: {ns:.0f} ns/step against the {other} pair's {r['pair_trivial']:.0f} ns "
                          f"| {r[ratio]:.2f}×{ok} | ≤ {goal}× |{pad}")
+    r = r_all.get("instructions")
+    if r is not None:
+        for name, ratio, key, goal in (("our pair", "pair_ratio", "pair_ours", 1.1),
+                                       (f"our plant + {other} controller", "seat_plant_ratio", "seat_plant", 1.0),
+                                       (f"{other} plant + our controller", "seat_controller_ratio", "seat_controller", 1.0)):
+            ok = " ✓" if r[ratio] <= goal else " ✗"
+            lines.append(f"| {name}, instructions (callgrind): {r[key]:,.0f} per step against the {other} pair's "
+                         f"{r['pair_trivial']:,.0f} | {r[ratio]:.2f}×{ok} | ≤ {goal}× |{pad}")
     return lines
 
 
@@ -326,6 +342,8 @@ def main():
                 )
     lines += variable_step_rows(target / "bench", before)
     lines += c_master_rows(target / "bench" / "c_master.json", before)
+    for other in sorted((target / "bench").glob("c_master_*.json")):
+        lines += c_master_rows(other, before)
     lines += native_sweep_rows(target / "bench" / "native_sweep.json", before)
     sizes = target / "bench" / "state_sizes.json"
     if sizes.exists():

@@ -11,10 +11,17 @@
  * usage: c-master STEPS CHUNKS TRIVIAL.so PLANT.so PLANT_GUID PLANT_URI
  *        CONTROLLER.so CONTROLLER_GUID CONTROLLER_URI
  *        S1 S2 S3 I1 I2 I3 IREF VALVE_OUT VALVE_IN SOURCE_VR SOURCE_EXTERNAL
+ *        [TRIVIAL_GUID TRIVIAL_URI TRIVIAL_OUT TRIVIAL_IN TRIVIAL_INT]
  * (value references: the plant's sensors, the controller's inputs fed by them,
  * its reference input, its valve output, the plant's valve input, the
  * reference_source parameter and its `external` value; bench/c_master.py
- * reads them from the modelDescription.xml files).
+ * reads them from the modelDescription.xml files). Without the optional five,
+ * the trivial FMU is trivial_fmu.c and takes the same value references as
+ * ours. With them it is another FMU, a feedthrough one: every get of the
+ * trivial seat reads the Real TRIVIAL_OUT, every set writes the Real
+ * TRIVIAL_IN, and the Integer TRIVIAL_INT takes SOURCE_EXTERNAL where ours
+ * takes reference_source, so that each seat makes the same calls with the
+ * same counts of values.
  */
 #define _POSIX_C_SOURCE 199309L
 #define PI 3.14159265358979323846
@@ -114,12 +121,17 @@ static Fmu start(Api api, const char *name, const char *guid, const char *uri, c
 }
 
 /* The loop of one pairing; its clock runs on across chunks. */
+/* The value references one seat's FMU is stepped with. */
+typedef struct {
+    VR sensors[3], inputs[4], valve_out, valve_in, source;
+} Refs;
+
 typedef struct {
     Fmu plant, controller;
+    const Refs *plant_refs, *controller_refs;
     long k;
 } Pair;
 
-static VR SENSORS[3], INPUTS[4], VALVE_OUT, VALVE_IN;
 static const double TS = 2e-4;
 
 static double now(void) {
@@ -128,18 +140,19 @@ static double now(void) {
     return t.tv_sec * 1e9 + t.tv_nsec;
 }
 
-/* Runs `steps` steps; returns nanoseconds per step. */
-static double run(Pair *p, long steps) {
+/* Runs `steps` steps; returns nanoseconds per step. Never inlined, so that
+ * callgrind can count inside it alone (bench/c_master.py --instructions). */
+__attribute__((noinline)) static double run(Pair *p, long steps) {
     double y[4], u;
     double began = now();
     for (long i = 0; i < steps; i++, p->k++) {
         double t = p->k * TS;
-        check(p->plant.api.get_real(p->plant.c, SENSORS, 3, y), "fmi2GetReal", &p->plant);
+        check(p->plant.api.get_real(p->plant.c, p->plant_refs->sensors, 3, y), "fmi2GetReal", &p->plant);
         /* A 2 Hz, 0.5 m/s² reference: the table stays well inside its stroke. */
         y[3] = 0.5 * sin(2.0 * PI * 2.0 * t);
-        check(p->controller.api.set_real(p->controller.c, INPUTS, 4, y), "fmi2SetReal", &p->controller);
-        check(p->controller.api.get_real(p->controller.c, &VALVE_OUT, 1, &u), "fmi2GetReal", &p->controller);
-        check(p->plant.api.set_real(p->plant.c, &VALVE_IN, 1, &u), "fmi2SetReal", &p->plant);
+        check(p->controller.api.set_real(p->controller.c, p->controller_refs->inputs, 4, y), "fmi2SetReal", &p->controller);
+        check(p->controller.api.get_real(p->controller.c, &p->controller_refs->valve_out, 1, &u), "fmi2GetReal", &p->controller);
+        check(p->plant.api.set_real(p->plant.c, &p->plant_refs->valve_in, 1, &u), "fmi2SetReal", &p->plant);
         check(p->controller.api.do_step(p->controller.c, t, TS, 1), "fmi2DoStep", &p->controller);
         check(p->plant.api.do_step(p->plant.c, t, TS, 1), "fmi2DoStep", &p->plant);
     }
@@ -157,39 +170,57 @@ static double median(double *v, int n) {
 }
 
 int main(int argc, char **argv) {
-    if (argc != 21) {
+    if (argc != 21 && argc != 26) {
         fprintf(stderr, "usage: c-master STEPS CHUNKS TRIVIAL.so PLANT.so PLANT_GUID PLANT_URI CONTROLLER.so "
                         "CONTROLLER_GUID CONTROLLER_URI S1 S2 S3 I1 I2 I3 IREF VALVE_OUT VALVE_IN SOURCE_VR "
-                        "SOURCE_EXTERNAL (see master.c)\n");
+                        "SOURCE_EXTERNAL [TRIVIAL_GUID TRIVIAL_URI TRIVIAL_OUT TRIVIAL_IN TRIVIAL_INT] (see master.c)\n");
         return 2;
     }
     long steps = atol(argv[1]);
     int chunks = atoi(argv[2]);
     if (steps <= 0 || chunks <= 0 || chunks > 1000) die("STEPS > 0 and 0 < CHUNKS <= 1000", "arguments");
-    for (int i = 0; i < 3; i++) SENSORS[i] = (VR)atol(argv[10 + i]);
-    for (int i = 0; i < 4; i++) INPUTS[i] = (VR)atol(argv[13 + i]);
-    VALVE_OUT = (VR)atol(argv[17]);
-    VALVE_IN = (VR)atol(argv[18]);
-    VR source = (VR)atol(argv[19]);
+    Refs ours;
+    for (int i = 0; i < 3; i++) ours.sensors[i] = (VR)atol(argv[10 + i]);
+    for (int i = 0; i < 4; i++) ours.inputs[i] = (VR)atol(argv[13 + i]);
+    ours.valve_out = (VR)atol(argv[17]);
+    ours.valve_in = (VR)atol(argv[18]);
+    ours.source = (VR)atol(argv[19]);
     int external = atoi(argv[20]);
+    Refs other = ours;
+    const char *trivial_guid = "", *trivial_uri = "";
+    if (argc == 26) {
+        trivial_guid = argv[21];
+        trivial_uri = argv[22];
+        VR out = (VR)atol(argv[23]), in = (VR)atol(argv[24]);
+        other = (Refs){{out, out, out}, {in, in, in, in}, out, in, (VR)atol(argv[25])};
+    }
 
     Api trivial = load(argv[3]), plant = load(argv[4]), controller = load(argv[7]);
     enum { OURS, TRIVIAL, SEAT_PLANT, SEAT_CONTROLLER, PAIRINGS };
     const char *names[PAIRINGS] = {"pair_ours", "pair_trivial", "seat_plant", "seat_controller"};
+#define OUR_PLANT start(plant, "ShakingTable", argv[5], argv[6], NULL, NULL)
+#define OUR_CONTROLLER start(controller, "DobController", argv[8], argv[9], &ours.source, &external)
+#define TRIVIAL_PLANT start(trivial, "trivial plant", trivial_guid, trivial_uri, NULL, NULL)
+#define TRIVIAL_CONTROLLER start(trivial, "trivial controller", trivial_guid, trivial_uri, &other.source, &external)
     Pair p[PAIRINGS];
-    p[OURS] = (Pair){start(plant, "ShakingTable", argv[5], argv[6], NULL, NULL),
-                     start(controller, "DobController", argv[8], argv[9], &source, &external), 0};
-    p[TRIVIAL] = (Pair){start(trivial, "trivial plant", "", "", NULL, NULL),
-                        start(trivial, "trivial controller", "", "", &source, &external), 0};
-    p[SEAT_PLANT] = (Pair){start(plant, "ShakingTable", argv[5], argv[6], NULL, NULL),
-                           start(trivial, "trivial controller", "", "", &source, &external), 0};
-    p[SEAT_CONTROLLER] = (Pair){start(trivial, "trivial plant", "", "", NULL, NULL),
-                                start(controller, "DobController", argv[8], argv[9], &source, &external), 0};
-    for (int j = 0; j < PAIRINGS; j++) run(&p[j], steps / 10 + 1); /* warm caches and branch predictors */
+    p[OURS] = (Pair){OUR_PLANT, OUR_CONTROLLER, &ours, &ours, 0};
+    p[TRIVIAL] = (Pair){TRIVIAL_PLANT, TRIVIAL_CONTROLLER, &other, &other, 0};
+    p[SEAT_PLANT] = (Pair){OUR_PLANT, TRIVIAL_CONTROLLER, &ours, &other, 0};
+    p[SEAT_CONTROLLER] = (Pair){TRIVIAL_PLANT, OUR_CONTROLLER, &other, &ours, 0};
+    /* C_MASTER_ONLY=j steps pairing j alone (for counting its instructions). */
+    const char *only_env = getenv("C_MASTER_ONLY");
+    int only = only_env ? atoi(only_env) : -1;
+    if (only_env && (only < 0 || only >= PAIRINGS)) die("C_MASTER_ONLY must be 0, 1, 2 or 3", "environment");
+    for (int j = 0; j < PAIRINGS; j++)
+        if (only < 0 || j == only) run(&p[j], steps / 10 + 1); /* warm caches and branch predictors */
     double *ns = malloc(sizeof(double) * PAIRINGS * chunks);
     for (int c = 0; c < chunks; c++)
         for (int j = 0; j < PAIRINGS; j++) {
             int which = (j + c) % PAIRINGS; /* rotate the order, so no pairing always follows another */
+            if (only >= 0 && which != only) {
+                ns[which * chunks + c] = 0.0;
+                continue;
+            }
             ns[which * chunks + c] = run(&p[which], steps);
         }
     printf("{\"steps_per_chunk\": %ld, \"chunks\": %d", steps, chunks);

@@ -23,15 +23,17 @@ use std::sync::Mutex;
 
 thread_local! {
     static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
+    static BYTES: Cell<u64> = const { Cell::new(0) };
 }
 
 /// The system allocator, counting `alloc`, `alloc_zeroed` and `realloc` calls
-/// per thread.
+/// and the bytes they ask for, per thread.
 pub struct CountingAllocator;
 
-fn count() {
-    // try_with: the thread-local may already be gone while a thread exits.
+fn count(bytes: usize) {
+    // try_with: the thread-locals may already be gone while a thread exits.
     let _ = ALLOCATIONS.try_with(|n| n.set(n.get() + 1));
+    let _ = BYTES.try_with(|n| n.set(n.get() + bytes as u64));
 }
 
 // SAFETY: every call is forwarded unchanged to `System`, which upholds the
@@ -39,19 +41,19 @@ fn count() {
 // Cell, which neither allocates nor unwinds.
 unsafe impl GlobalAlloc for CountingAllocator {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        count();
+        count(layout.size());
         // SAFETY: the caller upholds GlobalAlloc::alloc's contract, which is all
         // `System.alloc` asks for; the arguments are passed on unchanged.
         unsafe { System.alloc(layout) }
     }
     unsafe fn alloc_zeroed(&self, layout: Layout) -> *mut u8 {
-        count();
+        count(layout.size());
         // SAFETY: the caller upholds GlobalAlloc::alloc_zeroed's contract, which is all
         // `System.alloc_zeroed` asks for; the arguments are passed on unchanged.
         unsafe { System.alloc_zeroed(layout) }
     }
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        count();
+        count(new_size.saturating_sub(layout.size()));
         // SAFETY: the caller upholds GlobalAlloc::realloc's contract, which is all
         // `System.realloc` asks for; the arguments are passed on unchanged.
         unsafe { System.realloc(ptr, layout, new_size) }
@@ -69,6 +71,15 @@ pub fn allocations_in<R>(f: impl FnOnce() -> R) -> (R, u64) {
     let before = ALLOCATIONS.with(Cell::get);
     let r = f();
     (r, ALLOCATIONS.with(Cell::get) - before)
+}
+
+/// Bytes this thread asked the heap for while `f` ran (a `realloc` counts its
+/// growth), freed or not (0 unless [`CountingAllocator`] is the global
+/// allocator).
+pub fn bytes_allocated_in<R>(f: impl FnOnce() -> R) -> (R, u64) {
+    let before = BYTES.with(Cell::get);
+    let r = f();
+    (r, BYTES.with(Cell::get) - before)
 }
 
 /// Every message logged by any [`Driver`] instance: (instance name, status, message).

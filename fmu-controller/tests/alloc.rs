@@ -6,7 +6,7 @@
 
 use fmi2_shell::fmi_raw::fmi2::fmi2Status;
 use fmi2_shell::states::Call;
-use fmi2_shell::testing::{allocations_in, CountingAllocator, Driver};
+use fmi2_shell::testing::{allocations_in, bytes_allocated_in, CountingAllocator, Driver};
 use fmu_controller::variables::*;
 use fmu_controller::DobController;
 
@@ -84,4 +84,34 @@ fn gauss_seidel_steps_allocate_nothing() {
         assert_eq!(n, 0, "{}: {n} heap allocations in {STEPS} steps (get, set, doStep)", case.name);
         assert!(c.messages().is_empty(), "{}: unexpected messages {:?}", case.name, c.messages());
     }
+}
+
+/// Bytes the heap is asked for from instantiation to the end of
+/// initialization, with the given reference source.
+fn initialization_bytes(source: i32, duration: f64) -> u64 {
+    let ((), bytes) = bytes_allocated_in(|| {
+        let c = Driver::<DobController>::new("initialization", false);
+        ok("fmi2SetupExperiment", c.setup_experiment(0.0, None));
+        ok("fmi2SetInteger", c.set_integer(&[REFERENCE_SOURCE], &[source]));
+        ok("fmi2SetReal", c.set_real(&[REFERENCE_DURATION], &[duration]));
+        ok("enter", c.call(Call::EnterInitializationMode));
+        ok("exit", c.call(Call::ExitInitializationMode));
+    });
+    bytes
+}
+
+/// With an external reference the built-in signal (8 bytes per sample: 1.6 MB
+/// for 40 s at 0.2 ms) is never generated, so a master that feeds the
+/// reference keeps none of it in the caches. The built-in case shows that
+/// the count would see it; its duration is one no other test uses, so the
+/// process-wide cache of the last signal cannot already hold it.
+#[test]
+fn an_external_reference_builds_no_signal() {
+    let duration = 40.125;
+    let signal_bytes = (duration / 2e-4) as u64 * 8;
+    let builtin = initialization_bytes(SOURCE_BUILTIN, duration);
+    assert!(builtin >= signal_bytes, "built-in: {builtin} bytes, the signal alone is {signal_bytes}");
+    let external = initialization_bytes(SOURCE_EXTERNAL, duration);
+    assert!(external < signal_bytes / 10, "external: {external} bytes at initialization (signal: {signal_bytes})");
+    println!("initialization: built-in reference {builtin} bytes, external {external} bytes");
 }

@@ -12,8 +12,10 @@ import math
 import os
 import re
 import shlex
+import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -113,6 +115,7 @@ RULES = [
     (r"\.venv/bin/python -m shaketable\.specimens\.examples (\S+)", lambda m, t: opensees_example(m[1])),
     (r"\.venv/bin/python bench/opensees_cost\.py", lambda m, t: not_run("minutes", "bench/opensees_cost.py")),
     (r"\.venv/bin/python bench/c_master\.py", lambda m, t: c_master(t)),
+    (r"\.venv/bin/python bench/c_master\.py --trivial-fmu \S+", lambda m, t: c_master_other(t)),
     (r"\.venv/bin/python bench/native_sweep\.py", lambda m, t: not_run("minutes", "bench/native_sweep.py")),
     (r'python -m pip install "maturin>=1\.9,<2"', lambda m, t: not_run("it changes the environment; "
                                                                        "tests/setup-python.sh does it",
@@ -129,7 +132,47 @@ def c_master(tmp):
     """The C master in one short chunk: it builds, steps all four pairings and writes its JSON."""
     out = tmp / "c_master.json"
     run([sys.executable, "bench/c_master.py", "--steps", "200", "--chunks", "1", "--out", str(out)])
-    assert set(json.loads(out.read_text())) == {"quiet", "loaded"}
+    r = json.loads(out.read_text())
+    assert set(r) == {"trivial", "quiet", "loaded"} and r["trivial"] == "bench/c-master/trivial_fmu.c"
+
+
+STAND_IN = """<?xml version="1.0" encoding="UTF-8"?>
+<fmiModelDescription fmiVersion="2.0" modelName="standin" guid="{standin}" generationTool="test_readme.py">
+  <CoSimulation modelIdentifier="standin"/>
+  <ModelVariables>
+    <ScalarVariable name="y" valueReference="10" causality="output"><Real/></ScalarVariable>
+    <ScalarVariable name="u" valueReference="7" causality="input"><Real start="0"/></ScalarVariable>
+    <ScalarVariable name="k" valueReference="19" causality="input" variability="discrete"><Integer start="0"/></ScalarVariable>
+  </ModelVariables>
+  <ModelStructure><Outputs><Unknown index="1"/></Outputs></ModelStructure>
+</fmiModelDescription>
+"""
+
+
+def c_master_other(tmp):
+    """The C master with another FMU in the trivial seats: trivial_fmu.c packed as an FMU whose
+    variables are named on the command line (the defaults name the Reference FMUs' Feedthrough)."""
+    cc = shutil.which("cc") or shutil.which("gcc")
+    so = tmp / "standin.so"
+    run([cc, "-O3", "-shared", "-fPIC", "-o", str(so), str(ROOT / "bench" / "c-master" / "trivial_fmu.c")])
+    fmu = tmp / "standin.fmu"
+    with zipfile.ZipFile(fmu, "w") as z:
+        z.writestr("modelDescription.xml", STAND_IN)
+        z.write(so, "binaries/linux64/standin.so")
+    out = tmp / "c_master_standin.json"
+    base = [sys.executable, "bench/c_master.py", "--steps", "200", "--chunks", "1", "--trivial-fmu", str(fmu)]
+    refused = subprocess.run(base + ["--out", str(out)], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert refused.returncode != 0 and "has no Real variable 'Float64_discrete_output'" in refused.stderr
+    counts = ["--instructions"] if shutil.which("valgrind") else []
+    run(base + ["--trivial-output", "y", "--trivial-input", "u", "--trivial-integer", "k", "--out", str(out), *counts])
+    r = json.loads(out.read_text())
+    assert r["trivial"] == "standin.fmu (test_readme.py)"
+    assert all(r[k]["pair_trivial"] > 0 and r[k]["pair_ours"] > 0 for k in ("quiet", "loaded"))
+    if counts:
+        # callgrind counts inside the master's run(): a trivial_fmu.c pair is about 300 instructions a step
+        # (the master's own sine among them), ours about 2,700; nothing counted would read 0.
+        n = r["instructions"]
+        assert 100 < n["pair_trivial"] < 1000 and n["pair_ours"] > 3 * n["pair_trivial"], n
 
 
 def opensees_example(name):

@@ -133,32 +133,62 @@ unsafe fn guarded<M: Model>(
     let inst = &mut comp.inst;
     let state = inst.state();
     if !call.allowed_in(state) {
-        let allowed: Vec<String> =
-            State::ALL.iter().filter(|s| call.allowed_in(**s)).map(|s| format!("{s:?}")).collect();
-        inst.logger.error(&format!(
-            "{} is not allowed in state {state:?} (allowed in: {})",
-            call.name(),
-            allowed.join(", ")
-        ));
-        if state != State::Fatal {
-            inst.s.state = State::Error;
-        }
-        return fmi2Status::fmi2Error;
+        return refuse_in_state(inst, call, state);
     }
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(Ok(status)) => status,
-        Ok(Err(msg)) => {
-            inst.logger.error(&msg);
-            inst.s.state = State::Error;
-            fmi2Status::fmi2Error
-        }
-        Err(p) => {
-            let msg = format!("{}: internal error: {}", call.name(), panic_message(p));
-            let _ = catch_unwind(AssertUnwindSafe(|| inst.logger.fatal(&msg)));
-            inst.s.state = State::Fatal;
-            fmi2Status::fmi2Fatal
-        }
+        Ok(Err(msg)) => failed(inst, &msg),
+        Err(p) => panicked(inst, call, p),
     }
+}
+
+// The three ways out of `guarded` other than success are out of line: inlined,
+// their formatting made every entry point's hot path several times longer, and
+// a master that runs Python between calls fetches that code again each step.
+
+/// A call the state table does not allow: logged, and the instance in Error.
+#[cold]
+#[inline(never)]
+fn refuse_in_state<M: Model>(inst: &mut Instance<M>, call: Call, state: State) -> fmi2Status {
+    let allowed: Vec<String> = State::ALL.iter().filter(|s| call.allowed_in(**s)).map(|s| format!("{s:?}")).collect();
+    inst.logger.error(&format!(
+        "{} is not allowed in state {state:?} (allowed in: {})",
+        call.name(),
+        allowed.join(", ")
+    ));
+    if state != State::Fatal {
+        inst.s.state = State::Error;
+    }
+    fmi2Status::fmi2Error
+}
+
+/// A call that returned an error: logged, and the instance in Error.
+fn failed<M: Model>(inst: &mut Instance<M>, msg: &str) -> fmi2Status {
+    record_error(inst, msg);
+    fmi2Status::fmi2Error
+}
+
+/// A call that panicked: logged as fatal, and the instance in Fatal.
+fn panicked<M: Model>(inst: &mut Instance<M>, call: Call, p: Box<dyn std::any::Any + Send>) -> fmi2Status {
+    record_panic(inst, call.name(), p);
+    fmi2Status::fmi2Fatal
+}
+
+/// Logs `msg` as an error and puts the instance in Error (both shells).
+#[cold]
+#[inline(never)]
+pub fn record_error<M: Model>(inst: &mut Instance<M>, msg: &str) {
+    inst.logger.error(msg);
+    inst.s.state = State::Error;
+}
+
+/// Logs a panic of `call` as fatal and puts the instance in Fatal (both shells).
+#[cold]
+#[inline(never)]
+pub fn record_panic<M: Model>(inst: &mut Instance<M>, call: &str, p: Box<dyn std::any::Any + Send>) {
+    let msg = format!("{call}: internal error: {}", panic_message(p));
+    let _ = catch_unwind(AssertUnwindSafe(|| inst.logger.fatal(&msg)));
+    inst.s.state = State::Fatal;
 }
 
 /// The `n` elements at `p`; an error naming `what` if `p` is NULL and `n > 0`.
@@ -171,10 +201,16 @@ unsafe fn slice<'a, T>(p: *const T, n: usize, call: Call, what: &str) -> Result<
         return Ok(&[]);
     }
     if p.is_null() {
-        return Err(format!("{}: {what} is NULL but nvr = {n}", call.name()));
+        return Err(null_array(call, what, n));
     }
     // SAFETY: non-null, and by the contract `n` valid elements during `'a`.
     Ok(unsafe { std::slice::from_raw_parts(p, n) })
+}
+
+#[cold]
+#[inline(never)]
+fn null_array(call: Call, what: &str, n: usize) -> String {
+    format!("{}: {what} is NULL but nvr = {n}", call.name())
 }
 
 /// As [`slice`], for an array the call writes.
@@ -187,7 +223,7 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize, call: Call, what: &str) -> Resul
         return Ok(&mut []);
     }
     if p.is_null() {
-        return Err(format!("{}: {what} is NULL but nvr = {n}", call.name()));
+        return Err(null_array(call, what, n));
     }
     // SAFETY: non-null, and by the contract `n` writable, unaliased elements.
     Ok(unsafe { std::slice::from_raw_parts_mut(p, n) })

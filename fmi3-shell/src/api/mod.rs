@@ -13,7 +13,7 @@ mod values;
 pub use values::*;
 
 use crate::states::{rename, Call, State};
-use fmi2_shell::api::{component, panic_message, tag, Component, Exported};
+use fmi2_shell::api::{component, record_error, record_panic, tag, Component, Exported};
 use fmi2_shell::instance::{CallResult, Instance};
 use fmi2_shell::logging::{Fmi3Log, Logger};
 use fmi2_shell::Model;
@@ -76,19 +76,29 @@ pub unsafe fn check_state<'a, M: Model>(c: fmi3Instance, call: Call) -> Result<&
     };
     let state = State::of(comp.inst.state());
     if !call.allowed_in(state) {
-        let allowed: Vec<String> =
-            State::ALL.iter().filter(|s| call.allowed_in(**s)).map(|s| format!("{s:?}")).collect();
-        comp.inst.logger.error(&format!(
-            "{} is not allowed in state {state:?} (allowed in: {})",
-            call.name(),
-            allowed.join(", ")
-        ));
-        if state != State::Fatal {
-            comp.inst.s.state = fmi2_shell::states::State::Error;
-        }
-        return Err(fmi3Status::fmi3Error);
+        return Err(refuse_in_state(&mut comp.inst, call, state));
     }
     Ok(comp)
+}
+
+// Out of line, as the FMI 2.0 shell's record_error and record_panic, so that
+// the entry points' hot paths stay short: inlined, the formatting of the
+// refusals made them several times longer.
+
+/// A call the state table does not allow: logged, and the instance in Error.
+#[cold]
+#[inline(never)]
+fn refuse_in_state<M: Model>(inst: &mut Instance<M>, call: Call, state: State) -> fmi3Status {
+    let allowed: Vec<String> = State::ALL.iter().filter(|s| call.allowed_in(**s)).map(|s| format!("{s:?}")).collect();
+    inst.logger.error(&format!(
+        "{} is not allowed in state {state:?} (allowed in: {})",
+        call.name(),
+        allowed.join(", ")
+    ));
+    if state != State::Fatal {
+        inst.s.state = fmi2_shell::states::State::Error;
+    }
+    fmi3Status::fmi3Error
 }
 
 /// The state check, then `f` with panics caught: an `Err` is logged and
@@ -110,14 +120,11 @@ pub unsafe fn guarded<M: Model>(
     match catch_unwind(AssertUnwindSafe(|| f(inst))) {
         Ok(Ok(s)) => status(s),
         Ok(Err(msg)) => {
-            inst.logger.error(&msg);
-            inst.s.state = fmi2_shell::states::State::Error;
+            record_error(inst, &msg);
             fmi3Status::fmi3Error
         }
         Err(p) => {
-            let msg = format!("{}: internal error: {}", call.name(), panic_message(p));
-            let _ = catch_unwind(AssertUnwindSafe(|| inst.logger.fatal(&msg)));
-            inst.s.state = fmi2_shell::states::State::Fatal;
+            record_panic(inst, call.name(), p);
             fmi3Status::fmi3Fatal
         }
     }

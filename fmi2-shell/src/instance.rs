@@ -5,7 +5,7 @@
 //! logs the message and moves the instance to the Error state.
 
 use crate::logging::{CallLog, Logger};
-use crate::model::{Model, StepTime, Values};
+use crate::model::{cold, Model, StepTime, Values};
 use crate::states::{Call, State};
 use fmi_raw::fmi2::fmi2Status;
 use model_description::{BaseType, Causality, Initial, Kind, Variability, Variable};
@@ -680,27 +680,31 @@ impl<M: Model> Instance<M> {
     pub fn do_step(&mut self, t: f64, h: f64) -> CallResult {
         let name = Call::DoStep.name();
         if !(h.is_finite() && h > 0.0) {
-            return Err(format!("{name}: communicationStepSize = {h} s must be a finite number > 0"));
+            return Err(cold(|| format!("{name}: communicationStepSize = {h} s must be a finite number > 0")));
         }
         if !t.is_finite() || !time_eq(t, self.s.time, self.s.last_step) {
-            return Err(format!(
-                "{name}: currentCommunicationPoint = {t} s is not the last communication point {} s",
-                self.s.time
-            ));
+            return Err(cold(|| {
+                format!(
+                    "{name}: currentCommunicationPoint = {t} s is not the last communication point {} s",
+                    self.s.time
+                )
+            }));
         }
         let end = t + h;
         if end == t {
-            return Err(format!("{name}: communicationStepSize = {h} s is too small to advance time {t} s"));
+            return Err(cold(|| format!("{name}: communicationStepSize = {h} s is too small to advance time {t} s")));
         }
         if let Some(stop) = self.s.stop_time {
             if end > stop && !time_eq(end, stop, h) {
-                return Err(format!("{name}: a step from {t} s by {h} s ends at {end} s, past the stop time {stop} s"));
+                return Err(cold(|| {
+                    format!("{name}: a step from {t} s by {h} s ends at {end} s, past the stop time {stop} s")
+                }));
             }
         }
         let model = self.s.model.as_mut().expect("a model exists in StepComplete");
         let mut log = CallLog { logger: &self.logger, warned: false };
         let at = StepTime { start: self.s.start_time, elapsed: self.s.elapsed.value() };
-        model.do_step(at, h, &self.s.values, &mut log).map_err(|e| format!("{name}: {e}"))?;
+        model.do_step(at, h, &self.s.values, &mut log).map_err(|e| cold(|| format!("{name}: {e}")))?;
         let warned = log.warned;
         self.s.elapsed.add(h);
         self.s.last_step = h;

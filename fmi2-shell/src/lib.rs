@@ -28,5 +28,5 @@ pub mod states;
 pub mod testing;
 
 pub use fmi_raw;
-pub use model::{Log, Model, StepTime, Values};
+pub use model::{cold, Log, Model, StepTime, Values};
 pub use model_description;

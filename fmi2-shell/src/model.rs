@@ -144,3 +144,12 @@ pub trait Model: Sized + Send + Clone + Serialize + DeserializeOwned + 'static {
         Ok(())
     }
 }
+
+/// Runs `f` out of line and marked cold: for building the message of an error
+/// or warning on a hot path, whose formatting, inlined, would lengthen the
+/// path that runs every step (`return Err(cold(|| format!(...)))`).
+#[cold]
+#[inline(never)]
+pub fn cold<T>(f: impl FnOnce() -> T) -> T {
+    f()
+}

@@ -19,7 +19,7 @@ pub mod variables;
 use dob_control::signal::{self, SignalParams};
 use dob_control::{CompensatorKind, Controller, ControllerParams, Inputs, Outputs, Sample};
 use fmi2_shell::model_description::read_fields;
-use fmi2_shell::{Log, Model, StepTime, Values};
+use fmi2_shell::{cold, Log, Model, StepTime, Values};
 use serde::{Deserialize, Serialize};
 use std::sync::{Arc, Mutex, Weak};
 use variables::*;
@@ -136,15 +136,17 @@ impl DobController {
             return Ok(());
         }
         // The position only for the message.
-        let states = self.ctrl.states();
-        match states.iter().position(|x| !x.is_finite()) {
-            None => Ok(()),
-            Some(i) => Err(format!(
-                "at t = {at} s the controller state {i} of 18 ({}) is {}; the inputs or the parameters drive it out of range",
-                Controller::STATE_NAMES[i],
-                states[i]
-            )),
-        }
+        cold(|| {
+            let states = self.ctrl.states();
+            match states.iter().position(|x| !x.is_finite()) {
+                None => Ok(()),
+                Some(i) => Err(format!(
+                    "at t = {at} s the controller state {i} of 18 ({}) is {}; the inputs or the parameters drive it out of range",
+                    Controller::STATE_NAMES[i],
+                    states[i]
+                )),
+            }
+        })
     }
 }
 
@@ -208,11 +210,13 @@ impl Model for DobController {
         // step: k < ceil(x) is k < x for an integer k, so no ceil is needed.
         let x = self.samples_at(end) - SAMPLE_TOL;
         if x - self.k_next as f64 > MAX_SAMPLES_PER_STEP {
-            return Err(format!(
-                "communicationStepSize = {h} s spans {:.3e} controller samples of Ts = {} s; at most {MAX_SAMPLES_PER_STEP:e} per step",
-                x.ceil() - self.k_next as f64,
-                self.ts
-            ));
+            return Err(cold(|| {
+                format!(
+                    "communicationStepSize = {h} s spans {:.3e} controller samples of Ts = {} s; at most {MAX_SAMPLES_PER_STEP:e} per step",
+                    x.ceil() - self.k_next as f64,
+                    self.ts
+                )
+            }));
         }
         let dob = v.b(DOB_ENABLED);
         while (self.k_next as f64) < x {
@@ -228,12 +232,14 @@ impl Model for DobController {
         self.pending_k = u64::MAX;
         self.elapsed = end;
         self.check_finite(at.absolute() + h).map_err(|e| {
-            let u = self.inputs(v, self.k_next);
-            format!(
-                "{e} (inputs: acceleration_reference = {:e} m/s2, piston_displacement = {:e} m, \
-                 table_acceleration = {:e} m/s2, cylinder_pressure = {:e} Pa)",
-                u.acceleration_reference, u.piston_displacement, u.table_acceleration, u.cylinder_pressure
-            )
+            cold(|| {
+                let u = self.inputs(v, self.k_next);
+                format!(
+                    "{e} (inputs: acceleration_reference = {:e} m/s2, piston_displacement = {:e} m, \
+                     table_acceleration = {:e} m/s2, cylinder_pressure = {:e} Pa)",
+                    u.acceleration_reference, u.piston_displacement, u.table_acceleration, u.cylinder_pressure
+                )
+            })
         })
     }
 

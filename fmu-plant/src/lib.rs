@@ -4,7 +4,7 @@
 pub mod variables;
 
 use fmi2_shell::model_description::{read_fields, variable_of_field};
-use fmi2_shell::{Log, Model, StepTime, Values};
+use fmi2_shell::{cold, Log, Model, StepTime, Values};
 use serde::{Deserialize, Serialize};
 use table_physics::{Accelerometer, Events, LinearSpecimen, LoadCell, ParamError, Plant, PlantConfig, Specimen};
 use variables::*;
@@ -129,50 +129,60 @@ impl Model for ShakingTable {
             && matches!(self.plant.config().specimen, Specimen::External)
             && !v.was_set_after_init(SPECIMEN_FORCE_EXTERNAL)
         {
-            log.warning(&format!(
-                "t = {t} s: specimen_model = external, but specimen_force_external has not been set since \
-                 initialization; the table runs with the force {} N held (connect the specimen's base force)",
-                v.r(SPECIMEN_FORCE_EXTERNAL)
-            ));
+            log.warning(&cold(|| {
+                format!(
+                    "t = {t} s: specimen_model = external, but specimen_force_external has not been set since \
+                     initialization; the table runs with the force {} N held (connect the specimen's base force)",
+                    v.r(SPECIMEN_FORCE_EXTERNAL)
+                )
+            }));
         }
         self.steps += 1;
         let substeps = h / self.plant.max_internal_step();
         if substeps > MAX_SUBSTEPS_PER_STEP {
-            return Err(format!(
-                "communicationStepSize = {h} s spans {substeps:.3e} internal steps of {} s; at most {MAX_SUBSTEPS_PER_STEP:e} per step",
-                self.plant.max_internal_step()
-            ));
+            return Err(cold(|| {
+                format!(
+                    "communicationStepSize = {h} s spans {substeps:.3e} internal steps of {} s; at most {MAX_SUBSTEPS_PER_STEP:e} per step",
+                    self.plant.max_internal_step()
+                )
+            }));
         }
         let command = v.r(VALVE_COMMAND);
         let report = self.plant.step(at.elapsed, h, command, v.r(SPECIMEN_FORCE_EXTERNAL));
         if let Some(u) = report.unconverged {
             let u = table_physics::Unconverged { time: at.start + u.time, ..u };
-            return Err(self.plant.divergence(&u));
+            return Err(cold(|| self.plant.divergence(&u)));
         }
         let saturated = report.events.contains(Events::VALVE_SATURATED);
         if saturated && !self.saturated {
-            log.warning(&format!(
-                "t = {t} s: valve_command = {command} V exceeds valve_command_max = {} V; the servo amplifier saturates",
-                v.r(VALVE_COMMAND_MAX)
-            ));
+            log.warning(&cold(|| {
+                format!(
+                    "t = {t} s: valve_command = {command} V exceeds valve_command_max = {} V; the servo amplifier saturates",
+                    v.r(VALVE_COMMAND_MAX)
+                )
+            }));
         } else if !saturated && self.saturated {
-            log.event(&format!("t = {t} s: valve_command back within valve_command_max"));
+            log.event(&cold(|| format!("t = {t} s: valve_command back within valve_command_max")));
         }
         self.saturated = saturated;
         if let Some(c) = report.stroke_crossing {
-            log.warning(&format!(
-                "t = {} s: piston_displacement = {} m crossed stroke_max = {} m (no end stop is modelled)",
-                at.start + c.time,
-                c.piston_displacement,
-                v.r(STROKE_MAX)
-            ));
+            log.warning(&cold(|| {
+                format!(
+                    "t = {} s: piston_displacement = {} m crossed stroke_max = {} m (no end stop is modelled)",
+                    at.start + c.time,
+                    c.piston_displacement,
+                    v.r(STROKE_MAX)
+                )
+            }));
         }
         self.plant.check_finite().map_err(|e| {
-            format!(
-                "t = {} s: {e} (inputs: valve_command = {command:e} V, specimen_force_external = {:e} N)",
-                t + h,
-                v.r(SPECIMEN_FORCE_EXTERNAL)
-            )
+            cold(|| {
+                format!(
+                    "t = {} s: {e} (inputs: valve_command = {command:e} V, specimen_force_external = {:e} N)",
+                    t + h,
+                    v.r(SPECIMEN_FORCE_EXTERNAL)
+                )
+            })
         })
     }
 

@@ -227,6 +227,17 @@ impl Plant {
     /// `Err` naming the first state that is not a finite number (the
     /// parameters or the inputs drove the model out of range).
     pub fn check_finite(&self) -> Result<(), String> {
+        // One pass without a branch per state; the message out of line.
+        if self.x.iter().fold(self.element.e.is_finite(), |all, x| all & x.is_finite()) {
+            return Ok(());
+        }
+        self.divergence_of_state()
+    }
+
+    /// The error of [`Plant::check_finite`], never built on a step that succeeds.
+    #[cold]
+    #[inline(never)]
+    fn divergence_of_state(&self) -> Result<(), String> {
         const NAMES: [&str; crate::model::N] = [
             "valve flow state q_v",
             "valve flow rate dq_v/dt",
@@ -238,10 +249,6 @@ impl Plant {
             "specimen deflection Y_t - Y_z",
             "specimen deflection rate",
         ];
-        // One pass without a branch per state; the rest only for the message.
-        if self.x.iter().fold(self.element.e.is_finite(), |all, x| all & x.is_finite()) {
-            return Ok(());
-        }
         if let Some(i) = (0..crate::model::N).find(|&i| !self.x[i].is_finite()) {
             return Err(format!("the plant's {} is {}: the model diverged", NAMES[i], self.x[i]));
         }

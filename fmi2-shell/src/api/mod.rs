@@ -151,15 +151,19 @@ unsafe fn guarded<M: Model>(
 #[inline(never)]
 fn refuse_in_state<M: Model>(inst: &mut Instance<M>, call: Call, state: State) -> fmi2Status {
     let allowed: Vec<String> = State::ALL.iter().filter(|s| call.allowed_in(**s)).map(|s| format!("{s:?}")).collect();
-    inst.logger.error(&format!(
-        "{} is not allowed in state {state:?} (allowed in: {})",
-        call.name(),
-        allowed.join(", ")
-    ));
-    if state != State::Fatal {
+    record_refusal(inst, call.name(), &format!("{state:?}"), &allowed, state == State::Fatal);
+    fmi2Status::fmi2Error
+}
+
+/// Logs that `call` is not allowed in `state` (`allowed`: the states it is
+/// allowed in) and puts the instance in Error, unless it is Fatal (both shells).
+#[cold]
+#[inline(never)]
+pub fn record_refusal<M: Model>(inst: &mut Instance<M>, call: &str, state: &str, allowed: &[String], fatal: bool) {
+    inst.logger.error(&format!("{call} is not allowed in state {state} (allowed in: {})", allowed.join(", ")));
+    if !fatal {
         inst.s.state = State::Error;
     }
-    fmi2Status::fmi2Error
 }
 
 /// A call that returned an error: logged, and the instance in Error.

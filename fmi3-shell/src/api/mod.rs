@@ -13,7 +13,7 @@ mod values;
 pub use values::*;
 
 use crate::states::{rename, Call, State};
-use fmi2_shell::api::{component, record_error, record_panic, tag, Component, Exported};
+use fmi2_shell::api::{component, record_error, record_panic, record_refusal, tag, Component, Exported};
 use fmi2_shell::instance::{CallResult, Instance};
 use fmi2_shell::logging::{Fmi3Log, Logger};
 use fmi2_shell::Model;
@@ -81,7 +81,7 @@ pub unsafe fn check_state<'a, M: Model>(c: fmi3Instance, call: Call) -> Result<&
     Ok(comp)
 }
 
-// Out of line, as the FMI 2.0 shell's record_error and record_panic, so that
+// Out of line, as the FMI 2.0 shell's record_* functions it calls, so that
 // the entry points' hot paths stay short: inlined, the formatting of the
 // refusals made them several times longer.
 
@@ -90,14 +90,7 @@ pub unsafe fn check_state<'a, M: Model>(c: fmi3Instance, call: Call) -> Result<&
 #[inline(never)]
 fn refuse_in_state<M: Model>(inst: &mut Instance<M>, call: Call, state: State) -> fmi3Status {
     let allowed: Vec<String> = State::ALL.iter().filter(|s| call.allowed_in(**s)).map(|s| format!("{s:?}")).collect();
-    inst.logger.error(&format!(
-        "{} is not allowed in state {state:?} (allowed in: {})",
-        call.name(),
-        allowed.join(", ")
-    ));
-    if state != State::Fatal {
-        inst.s.state = fmi2_shell::states::State::Error;
-    }
+    record_refusal(inst, call.name(), &format!("{state:?}"), &allowed, state == State::Fatal);
     fmi3Status::fmi3Error
 }
 

@@ -119,6 +119,17 @@ pub(crate) struct Local {
     dd: f64,
 }
 
+/// The anchor of an energy-damaged element's first piece, from d(E) itself.
+/// Out of line: inlined, the compiler computed its exponential on every
+/// piece of every law (a pure intrinsic may be hoisted above the branch) and
+/// the piece's start waited on it.
+#[cold]
+#[inline(never)]
+fn first_anchor(law: &EnergyDamage, e0: f64) -> Anchor {
+    let (d0, dd0) = law.damage(e0);
+    Anchor { e0, d0, dd0 }
+}
+
 /// +1 for `true`, −1 for `false`.
 fn sign(up: bool) -> f64 {
     if up {
@@ -134,10 +145,7 @@ impl Law {
         let e0 = el.e;
         match (*self, el.damage) {
             (Law::Damage { .. }, Some([d0, dd0])) => Anchor { e0, d0, dd0 },
-            (Law::Damage { law, .. }, None) => {
-                let (d0, dd0) = law.damage(e0);
-                Anchor { e0, d0, dd0 }
-            }
+            (Law::Damage { law, .. }, None) => first_anchor(&law, e0),
             _ => Anchor { e0, ..Anchor::default() },
         }
     }

@@ -9,7 +9,7 @@
 # caches: the count includes filling them, about 130 exponentials, each time).
 # For the Specimen FMU's ten-storey building, ShearBuilding::step alone
 # (bench/src/bin/building_loop.rs), linear over 40 s, Bouc–Wen over 4 s (its
-# steps cut at velocity reversals cost an exponential each).
+# steps cut at velocity reversals are the costly ones).
 # Needs valgrind; writes target/bench/instructions.json, which
 # bench/summarize.py adds to the table.
 #

@@ -193,9 +193,9 @@ impl<'a> BuildingSystem<'a> {
     /// The sub-step's discretisation, and its length's residual. As the
     /// plant's cache, it is computed at the canonical length of the step
     /// (which depends on the length alone), so a restored building, whose
-    /// cache starts empty, continues bit for bit. Pieces cut at sign changes
-    /// get a fresh one (their lengths never recur; a varying sub-step's
-    /// pieces take `short.rs` instead).
+    /// cache starts empty, continues bit for bit. A piece cut at a sign
+    /// change gets a fresh one where the Taylor chains of `short.rs` cannot
+    /// serve it (its length never recurs).
     fn disc(&mut self, len: f64) -> (Arc<Disc>, f64) {
         if len != self.step {
             return (Arc::new(Disc::new(self.m, len)), 0.0);
@@ -273,17 +273,19 @@ impl System<M> for BuildingSystem<'_> {
     }
 
     fn piece(&mut self, u0: &BVec, len: f64, f0: &[f64; M], fd0: &[f64; M]) -> BuildingPiece {
-        if self.varying {
-            // The whole sub-step from its quantum; a piece cut from it from
-            // the Taylor chains (the fixed path's pieces stay as they were).
-            let p = if len == self.step {
-                self.cache.varying.piece(self.m, len, u0, self.acc, f0, fd0)
-            } else {
-                cut_piece(self.m, len, u0, self.acc, f0, fd0)
-            };
-            if let Some(p) = p {
-                return p;
-            }
+        // A piece cut at a sign change, whose length never recurs, from the
+        // Taylor chains (a new exponential of the 20 × 20 A cost 15 times as
+        // much, and a Bouc–Wen storey cuts a piece at every reversal); a
+        // varying sub-step from its quantum.
+        let p = if len != self.step {
+            cut_piece(self.m, len, u0, self.acc, f0, fd0)
+        } else if self.varying {
+            self.cache.varying.piece(self.m, len, u0, self.acc, f0, fd0)
+        } else {
+            None
+        };
+        if let Some(p) = p {
+            return p;
         }
         let (d, dh) = self.disc(len);
         let mut y = d.phi * u0 + d.g_a * self.acc;

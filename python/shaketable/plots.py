@@ -112,16 +112,10 @@ def _panel(ax, df, value, title, cmap, norm, mr_log, annotate, fine=False):
     return m
 
 
-def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotate=True):
-    """Draw the heat maps of every group of `table`; returns the files written."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    from matplotlib.colors import Normalize, TwoSlopeNorm
-
-    out = pathlib.Path(out)
-    files = []
+def figures(table, metric=METRIC, annotate=True):
+    """Every heat map of `table`, as jobs for `render`: (file stem, kind,
+    arguments), plain data only, so that a job can be drawn in another process."""
+    jobs = []
     s = table[(table["kind"] == "specimen") & table[metric].notna()]
     s = s[np.isfinite(s[metric].astype(float))]
     for (preset, zeta, dur, seed), g in s.groupby(["preset", "zeta", "duration_s", "seed"]):
@@ -134,9 +128,9 @@ def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotat
         both["diff"] = both[f"{metric}_on"] - both[f"{metric}_off"]
         mr_log = bool((g["mass_ratio"].astype(float) > 0).all())
         vmax = float(np.nanmax(g[metric])) if len(g) else 1.0
-        norm = Normalize(0.0, max(vmax, 1e-3))
+        norm = ("linear", max(vmax, 1e-3))
         dmax = float(np.nanmax(np.abs(both["diff"]))) if len(both) else 1.0
-        dnorm = TwoSlopeNorm(0.0, -max(dmax, 1e-3), max(dmax, 1e-3))
+        dnorm = ("two-slope", max(dmax, 1e-3))
         sub = f"({preset}, ζ = {zeta:g}, {dur:g} s signal; outlined: the paper's specimens)"
         panels = [
             ("nodob", off, metric, f"max |PSD dev. vs bare| [dB], no DOB\n{sub}", "viridis", norm),
@@ -146,31 +140,85 @@ def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotat
         panels = [p for p in panels if len(p[1])]
         singles = panels + [(c, by[c], metric, f"max |PSD dev. vs bare| [dB], {c}\n{sub}", "viridis", norm)
                             for c in ("dob_corrected", "load_cell") if c in by]
-        for which, df, value, title, cmap, nrm in singles:
-            fig, ax = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True)
-            m = _panel(ax, df, value, title, cmap, nrm, mr_log, annotate)
-            fig.colorbar(m, ax=ax, label="dB")
-            files += _save(fig, out / f"{name}-{which}", formats, dpi)
-            plt.close(fig)
-        if panels:
-            fig, axes = plt.subplots(1, len(panels), figsize=(6.4 * len(panels), 4.4), constrained_layout=True,
-                                     squeeze=False)
-            for ax, (which, df, value, title, cmap, nrm) in zip(axes[0], panels):
-                m = _panel(ax, df, value, title, cmap, nrm, mr_log, annotate)
-                fig.colorbar(m, ax=ax, label="dB")
-            files += _save(fig, out / f"{name}-panels", formats, dpi)
-            plt.close(fig)
+        for panel in singles:
+            jobs.append((f"{name}-{panel[0]}", "panels", {"panels": [panel], "mr_log": mr_log, "annotate": annotate}))
+        if len(panels) > 0:
+            jobs.append((f"{name}-panels", "panels", {"panels": panels, "mr_log": mr_log, "annotate": annotate}))
         if by:
             sub = f"{preset} preset, ζ = {zeta:g}, {dur:g} s signal, seed {seed}; outlined: the paper's specimens"
-            files += compensator_panels(by, out / f"{name}-compensators", metric, mr_log, sub, formats, dpi,
-                                        annotate)
+            jobs.append((f"{name}-compensators", "compensators",
+                         {"by": by, "metric": metric, "mr_log": mr_log, "subtitle": sub, "annotate": annotate}))
+    return jobs
+
+
+def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotate=True, client=None):
+    """Draw the heat maps of every group of `table` into the directory `out`;
+    returns the files written. With `client` (a distributed.Client), its
+    workers draw them, a figure each, and this process writes the files."""
+    out = pathlib.Path(out)
+    jobs = figures(table, metric, annotate)
+    if client is not None and len(jobs) > 1:
+        # The figures with the most panels first, so that no worker is left
+        # drawing a large one alone at the end.
+        order = sorted(range(len(jobs)), key=lambda i: -_panel_count(jobs[i]))
+        futures = client.map(render, [jobs[i] for i in order], formats=formats, dpi=dpi, pure=False)
+        drawn = [None] * len(jobs)
+        for i, parts in zip(order, client.gather(futures)):
+            drawn[i] = parts
+    else:
+        drawn = [render(job, formats, dpi) for job in jobs]
+    files = []
+    for parts in drawn:
+        for file_name, data in parts:
+            path = out / file_name
+            path.write_bytes(data)
+            files.append(path)
     return files
 
 
-def compensator_panels(by, stem, metric, mr_log, subtitle, formats=("png", "svg"), dpi=150, annotate=True):
-    """One panel per compensator (`by`: compensator -> its runs), on one colour
-    scale with one colour bar; returns the files written."""
+def _panel_count(job):
+    _, kind, args = job
+    return len(args["panels"]) if kind == "panels" else len(args["by"])
+
+
+def render(job, formats=("png", "svg"), dpi=150):
+    """One job of `figures`, drawn: [(file name, its bytes)], one per format."""
+    import matplotlib
+
+    matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    stem, kind, args = job
+    fig = _panels_figure(plt, **args) if kind == "panels" else _compensators_figure(plt, **args)
+    try:
+        return _save(fig, stem, formats, dpi)
+    finally:
+        plt.close(fig)
+
+
+def _norm(spec):
+    from matplotlib.colors import Normalize, TwoSlopeNorm
+
+    kind, top = spec
+    return Normalize(0.0, top) if kind == "linear" else TwoSlopeNorm(0.0, -top, top)
+
+
+def _panels_figure(plt, panels, mr_log, annotate):
+    """One panel 6.4 × 4.2 in, or several side by side, each with its colour bar."""
+    if len(panels) == 1:
+        fig, axes = plt.subplots(figsize=(6.4, 4.2), constrained_layout=True, squeeze=False)
+    else:
+        fig, axes = plt.subplots(1, len(panels), figsize=(6.4 * len(panels), 4.4), constrained_layout=True,
+                                 squeeze=False)
+    for ax, (_, df, value, title, cmap, norm) in zip(axes[0], panels):
+        m = _panel(ax, df, value, title, cmap, _norm(norm), mr_log, annotate)
+        fig.colorbar(m, ax=ax, label="dB")
+    return fig
+
+
+def _compensators_figure(plt, by, metric, mr_log, subtitle, annotate):
+    """One panel per compensator (`by`: compensator -> its runs), on one colour
+    scale with one colour bar."""
     from matplotlib.colors import BoundaryNorm
 
     comps = [c for c in COMPENSATORS if c in by]
@@ -195,22 +243,22 @@ def compensator_panels(by, stem, metric, mr_log, subtitle, formats=("png", "svg"
     cb.ax.set_yticklabels([f"{v:g}" for v in levels])
     cb.ax.tick_params(labelsize=9)
     fig.suptitle(f"Each compensator against the bare table under the same compensator\n({subtitle})", fontsize=10)
-    files = _save(fig, stem, formats, dpi)
-    plt.close(fig)
-    return files
+    return fig
 
 
 def _save(fig, stem, formats, dpi):
-    files = []
+    import io
+
+    parts = []
     for i, ext in enumerate(formats):
         if i == 1:
             # The layout the first format's draw found holds for the others (it is
             # in points, whatever the dpi): laying out again would double the time.
             fig.set_layout_engine("none")
-        p = stem.parent / f"{stem.name}.{ext}"
         kw = {"dpi": dpi} if ext == "png" else {}
         if ext == "svg":
             kw["metadata"] = {"Date": None}  # the same sweep gives the same file
-        fig.savefig(p, **kw)
-        files.append(p)
-    return files
+        buf = io.BytesIO()
+        fig.savefig(buf, format=ext, **kw)
+        parts.append((f"{stem}.{ext}", buf.getvalue()))
+    return parts

@@ -221,16 +221,25 @@ def local_cluster(n_workers=2, threads_per_worker=1, **kw):
     The workers are started with SIGINT ignored (a disposition a child process
     inherits, and that Python leaves in place), so that Ctrl-C stops the sweep
     once, in this process, instead of also printing a traceback per worker.
+
+    They are started without the MALLOC_TRIM_THRESHOLD_=65536 that
+    distributed gives its workers. Setting it turns glibc's adaptive mmap
+    threshold off, so that every array over 128 kB (a 40 s column is 1.6 MB)
+    is a fresh mapping, faulted in page by page: 16,674 page faults and
+    40-60 ms of CPU per 40 s task, against none. Left unset, a worker keeps
+    up to 32 MB of freed memory for its next task.
     """
     import signal
 
+    import dask
     from distributed import LocalCluster
 
     kw.setdefault("dashboard_address", None)
     kw.setdefault("processes", True)
     previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        return LocalCluster(n_workers=n_workers, threads_per_worker=threads_per_worker, **kw)
+        with dask.config.set({"distributed.nanny.pre-spawn-environ.MALLOC_TRIM_THRESHOLD_": None}):
+            return LocalCluster(n_workers=n_workers, threads_per_worker=threads_per_worker, **kw)
     finally:
         signal.signal(signal.SIGINT, previous)
 
@@ -306,39 +315,45 @@ def run_sweep(runs, out, plant=None, controller=None, client=None, scheduler=Non
         log(f"master: native wherever shaketable_native imports, else python (in this process: {here})")
     else:
         log(f"master: {master} (asked)")
+    def finish(drawing_client):
+        """The table, and the heat maps (drawn by the cluster's workers while it is up)."""
+        table = build_table(results.load(), plant, ctrl)
+        files = write_table(table, out)
+        if plots and len(table):
+            from .plots import heatmaps
+
+            files += heatmaps(table, out, client=drawing_client)
+        return table, files
+
     t0 = time.perf_counter()
     run_s = 0.0
-    if n_total:
-        if serial:
+    if n_total and not serial:
+        own_cluster = None
+        own_client = None
+        if client is None:
+            from distributed import Client
+
+            if scheduler:
+                own_client = Client(scheduler)
+            else:
+                own_cluster = local_cluster(n_workers, threads_per_worker)
+                own_client = Client(own_cluster)
+            client = own_client
+        try:
+            run_s = _run_dask(client, plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, on_row, progress,
+                              master)
+            wall = time.perf_counter() - t0
+            table, files = finish(client)
+        finally:
+            if own_client is not None:
+                own_client.close()
+            if own_cluster is not None:
+                own_cluster.close()
+    else:
+        if n_total:
             run_s = _run_serial(plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, on_row, progress, master)
-        else:
-            own_cluster = None
-            own_client = None
-            if client is None:
-                from distributed import Client
-
-                if scheduler:
-                    own_client = Client(scheduler)
-                else:
-                    own_cluster = local_cluster(n_workers, threads_per_worker)
-                    own_client = Client(own_cluster)
-                client = own_client
-            try:
-                run_s = _run_dask(client, plant, ctrl, m_t, bare_todo, bare_cached, todo, on_bare, on_row, progress,
-                                  master)
-            finally:
-                if own_client is not None:
-                    own_client.close()
-                if own_cluster is not None:
-                    own_cluster.close()
-    wall = time.perf_counter() - t0
-
-    table = build_table(results.load(), plant, ctrl)
-    files = write_table(table, out)
-    if plots and len(table):
-        from .plots import heatmaps
-
-        files += heatmaps(table, out)
+        wall = time.perf_counter() - t0
+        table, files = finish(None if serial else client)
     return SweepResult(table=table, ran=ran, skipped=skipped, wall_s=wall, run_s=run_s, out=out, files=files)
 
 

@@ -25,6 +25,8 @@ from shaketable.fmus import FmuBlob
 from shaketable.runs import METRIC_COLUMNS, Run
 
 DURATION = 8.0
+# Before any cluster of this session could have set it (see the test that uses it).
+MALLOC_TRIM_AT_IMPORT = os.environ.get("MALLOC_TRIM_THRESHOLD_")
 FREQS = [3.86, 13.2]
 MASS_RATIOS = [590.0 / 2700.0]
 
@@ -67,6 +69,18 @@ def serial(blobs, tmp_path_factory):
 def on_dask(blobs, cluster, tmp_path_factory):
     out = tmp_path_factory.mktemp("dask")
     return sweep.run_sweep(_runs(), out, *blobs, client=cluster[1], progress=False, plots=True)
+
+
+def test_local_workers_keep_the_adaptive_malloc_threshold(cluster):
+    """distributed starts its workers with MALLOC_TRIM_THRESHOLD_=65536, which
+    turns glibc's adaptive mmap threshold off: every large array of a task is
+    then a fresh mapping, faulted in page by page (16,674 page faults per
+    40 s sweep task, against none). local_cluster's workers inherit this
+    process's environment as it was before any cluster (distributed also
+    writes the variable into its parent's environment), and nothing more."""
+    got = cluster[1].run(os.environ.get, "MALLOC_TRIM_THRESHOLD_")
+    assert len(got) == 2
+    assert set(got.values()) == {MALLOC_TRIM_AT_IMPORT}, got
 
 
 def _metrics(table):
@@ -135,6 +149,17 @@ def test_heat_maps_written(on_dask):
             name = f"heatmap-tuned-z0.001-T8-seed1-{which}.{ext}"
             assert name in names
             assert (on_dask.out / name).stat().st_size > 1000
+
+
+def test_workers_draw_the_heat_maps_this_process_would(on_dask, tmp_path):
+    """A sweep on a cluster has its workers draw the figures (a figure each,
+    in parallel); the PNGs are byte for byte those drawn here."""
+    from shaketable.plots import heatmaps
+
+    here = heatmaps(on_dask.table, tmp_path, formats=("png",))
+    assert len(here) == 5
+    for p in here:
+        assert p.read_bytes() == (on_dask.out / p.name).read_bytes(), p.name
 
 
 def test_resume_runs_only_the_rest(blobs, cluster, serial, tmp_path):

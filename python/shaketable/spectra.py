@@ -10,7 +10,6 @@ The one implementation: tests/python/spectra.py re-exports this module.
 """
 
 import numpy as np
-import scipy.signal
 
 FS = 5000.0
 NPERSEG = 32768
@@ -26,6 +25,10 @@ def psd(x, fs=FS):
             f"record of {x.size} samples is shorter than one {NPERSEG}-point Welch segment "
             f"({NPERSEG / fs:.2f} s at {fs:g} Hz)"
         )
+    # Imported here: scipy.signal is most of the package's import time (1.5 s of
+    # 1.8 s on a loaded machine), and a sweep's client never computes a PSD.
+    import scipy.signal
+
     return scipy.signal.welch(
         x, fs=fs, window="hann", nperseg=NPERSEG, noverlap=NOVERLAP, detrend="constant"
     )

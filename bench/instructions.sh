@@ -9,7 +9,8 @@
 # caches: the count includes filling them, about 130 exponentials, each time).
 # For the Specimen FMU's ten-storey building, ShearBuilding::step alone
 # (bench/src/bin/building_loop.rs), linear over 40 s, Bouc–Wen over 4 s (its
-# steps cut at velocity reversals are the costly ones).
+# steps cut at velocity reversals are the costly ones); random steps once the
+# quanta are filled.
 # Needs valgrind; writes target/bench/instructions.json, which
 # bench/summarize.py adds to the table.
 #
@@ -48,7 +49,12 @@ for s in linear bouc-wen; do
     seconds=$([ "$s" = linear ] && echo 40 || echo 4)
     n=$((seconds * 5000))
     fixed=$(count "building-$s" building_loop "$s" "$seconds" 1)
-    random=$(count "building-random-$s" building_loop "$s" "$seconds" 1 random)
+    # Random steps with the quanta filled first: a second pass less the first
+    # (a pass keeps the building's cache). Filling them is a large part of a
+    # 4 s run, but not of a test's 40 s.
+    once=$(count "building-random-$s" building_loop "$s" "$seconds" 1 random)
+    twice=$(count "building-random2-$s" building_loop "$s" "$seconds" 2 random)
+    random=$((twice - once))
     echo "building, $s storeys: ShearBuilding::step $((fixed / n)), with random steps $((random / n)) instructions per step"
     json+="$sep\"building-$s\": {\"building_step\": $((fixed / n)), \"building_step_random\": $((random / n))}"
     sep=", "

@@ -19,6 +19,7 @@ their cells, so the outline never covers a cell's label.
 """
 
 import pathlib
+import sys
 
 import numpy as np
 
@@ -151,21 +152,22 @@ def figures(table, metric=METRIC, annotate=True):
     return jobs
 
 
-def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotate=True, client=None):
+def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotate=True, client=None, log=None):
     """Draw the heat maps of every group of `table` into the directory `out`;
     returns the files written. With `client` (a distributed.Client), its
-    workers draw them, a figure each, and this process writes the files."""
+    workers draw them, a figure each, and this process writes the files;
+    where they cannot (a worker with an older package), this process draws
+    them, and `log` (default: stderr) says why."""
     out = pathlib.Path(out)
     jobs = figures(table, metric, annotate)
+    drawn = None
     if client is not None and len(jobs) > 1:
-        # The figures with the most panels first, so that no worker is left
-        # drawing a large one alone at the end.
-        order = sorted(range(len(jobs)), key=lambda i: -_panel_count(jobs[i]))
-        futures = client.map(render, [jobs[i] for i in order], formats=formats, dpi=dpi, pure=False)
-        drawn = [None] * len(jobs)
-        for i, parts in zip(order, client.gather(futures)):
-            drawn[i] = parts
-    else:
+        try:
+            drawn = _draw_on(client, jobs, formats, dpi)
+        except Exception as exc:
+            say = log or (lambda msg: print(msg, file=sys.stderr))
+            say(f"heat maps: the workers could not draw them ({type(exc).__name__}: {exc}); drawing them here")
+    if drawn is None:
         drawn = [render(job, formats, dpi) for job in jobs]
     files = []
     for parts in drawn:
@@ -174,6 +176,17 @@ def heatmaps(table, out, metric=METRIC, formats=("png", "svg"), dpi=150, annotat
             path.write_bytes(data)
             files.append(path)
     return files
+
+
+def _draw_on(client, jobs, formats, dpi):
+    # The figures with the most panels first, so that no worker is left
+    # drawing a large one alone at the end.
+    order = sorted(range(len(jobs)), key=lambda i: -_panel_count(jobs[i]))
+    futures = client.map(render, [jobs[i] for i in order], formats=formats, dpi=dpi, pure=False)
+    drawn = [None] * len(jobs)
+    for i, parts in zip(order, client.gather(futures)):
+        drawn[i] = parts
+    return drawn
 
 
 def _panel_count(job):

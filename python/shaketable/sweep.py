@@ -322,7 +322,7 @@ def run_sweep(runs, out, plant=None, controller=None, client=None, scheduler=Non
         if plots and len(table):
             from .plots import heatmaps
 
-            files += heatmaps(table, out, client=drawing_client)
+            files += heatmaps(table, out, client=drawing_client, log=log)
         return table, files
 
     t0 = time.perf_counter()

@@ -162,6 +162,21 @@ def test_workers_draw_the_heat_maps_this_process_would(on_dask, tmp_path):
         assert p.read_bytes() == (on_dask.out / p.name).read_bytes(), p.name
 
 
+def test_heat_maps_are_drawn_here_when_the_workers_cannot(on_dask, tmp_path):
+    """A cluster whose workers cannot draw (an older package there) costs the
+    sweep its parallel drawing, not its figures."""
+    from shaketable.plots import heatmaps
+
+    class Refusing:
+        def map(self, *args, **kw):
+            raise AttributeError("module 'shaketable.plots' has no attribute 'render'")
+
+    said = []
+    files = heatmaps(on_dask.table, tmp_path, formats=("png",), client=Refusing(), log=said.append)
+    assert [p.read_bytes() for p in files] == [(on_dask.out / p.name).read_bytes() for p in files]
+    assert len(said) == 1 and "could not draw them (AttributeError" in said[0], said
+
+
 def test_resume_runs_only_the_rest(blobs, cluster, serial, tmp_path):
     c, client = cluster
     runs = _runs()

@@ -13,6 +13,14 @@ cargo clippy --workspace --all-targets --release -- -D warnings
 
 phase "Python environment"
 tests/setup-python.sh
+# The native master is this project's own wheel and needs only the Rust toolchain,
+# so here its absence is a failure, not a skip (the Python loop is the fallback for
+# machines that run sweeps without Rust, not for this one).
+.venv/bin/python -c "import shaketable_native" || {
+    echo "tests/run.sh: shaketable_native is not importable: tests/setup-python.sh could not build or" \
+        "install its wheel (its warning above says why)" >&2
+    exit 1
+}
 
 phase "Packaging the FMUs (portable: glibc 2.17, with cargo-zigbuild from .venv)"
 cargo run --release -p packaging -- --portable
@@ -29,5 +37,6 @@ phase "Valgrind memcheck (conformance misuse suite)"
 conformance/valgrind.sh
 
 phase "Python tests"
-.venv/bin/python -m pytest tests/python -q -p no:cacheprovider
+# -rs: every skipped test is listed with its reason (docs/tests.md says which may skip).
+.venv/bin/python -m pytest tests/python -q -rs -p no:cacheprovider
 echo "== All tests passed in ${SECONDS} s"

@@ -39,7 +39,7 @@ if "$venv/bin/python" -m pip install --quiet --disable-pip-version-check "maturi
     "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --force-reinstall --no-deps "$wheel"
     echo "native master installed: $wheel"
 else
-    echo "warning: could not build the shaketable_native wheel (shaketable-native/); sweeps use the Python loop" \
-        "and tests/python/test_native.py skips its comparisons" >&2
+    echo "warning: could not build the shaketable_native wheel (shaketable-native/); sweeps use the Python loop," \
+        "and tests/run.sh stops (pytest run by hand skips the native master's tests)" >&2
 fi
 echo "Python environment ready: $venv"

@@ -177,7 +177,9 @@ def c_master_other(tmp):
 
 def opensees_example(name):
     """An OpenSees example on the closed-loop table, 0.2 s instead of 4 (it needs openseespy)."""
-    pytest.importorskip("openseespy", reason="openseespy cannot be installed here")
+    pytest.importorskip("openseespy", reason="openseespy is not installed in this Python: tests/setup-python.sh "
+                        "installs it from tests/requirements.txt where PyPI has a wheel for this platform, and "
+                        "warns where it has none")
     run([sys.executable, "-m", "shaketable.specimens.examples", name, "--duration", "0.2"])
 
 

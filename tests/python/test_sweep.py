@@ -37,7 +37,7 @@ def _runs():
 
 @pytest.fixture(scope="module")
 def cluster():
-    distributed = pytest.importorskip("distributed")
+    import distributed  # dask[distributed] is in tests/requirements.txt: never skipped
     c = sweep.local_cluster(n_workers=2, threads_per_worker=1)
     client = distributed.Client(c)
     yield c, client

@@ -94,8 +94,36 @@ impl LinearModel {
 
 /// M x, summed over the columns in order (as nalgebra does), written out:
 /// fewer instructions than nalgebra's generic product for this size.
+///
+/// Where the CPU has AVX the same sums run four rows at a time: the products
+/// and additions are the same IEEE operations in the same order (AVX without
+/// FMA, and Rust never contracts a multiply and an add), so the result is
+/// bit for bit the baseline's, on any x86-64. This product is most of the
+/// plant's step.
 #[inline]
 pub(crate) fn mat_vec(m: &Mat, x: &Vec9) -> Vec9 {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx") {
+        // SAFETY: the CPU has AVX, checked just above.
+        return unsafe { mat_vec_avx(m, x) };
+    }
+    mat_vec_baseline(m, x)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx")]
+#[inline(never)]
+unsafe fn mat_vec_avx(m: &Mat, x: &Vec9) -> Vec9 {
+    mat_vec_in_order(m, x)
+}
+
+#[inline(never)]
+fn mat_vec_baseline(m: &Mat, x: &Vec9) -> Vec9 {
+    mat_vec_in_order(m, x)
+}
+
+#[inline(always)]
+fn mat_vec_in_order(m: &Mat, x: &Vec9) -> Vec9 {
     let a = m.as_slice();
     let mut y = [0.0; N];
     for (j, col) in a.chunks_exact(N).enumerate() {
@@ -231,4 +259,43 @@ pub fn two_mass_frequencies(p: &PlantParams) -> [f64; 2] {
 /// v = K_sv V_e / (A_a + C_al C_af / A_a).
 pub fn steady_piston_velocity(p: &PlantParams, v_e: f64) -> f64 {
     p.k_sv * v_e / (p.a_a + p.c_al * p.c_af / p.a_a)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Entries over the magnitudes A and Φ hold (1e-5 .. 1e13), of both signs,
+    /// with subnormals and zeros among them: the AVX product must round each
+    /// sum as the baseline does, so every bit agrees.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx_product_is_the_baseline_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx") {
+            eprintln!("no AVX on this CPU: only the baseline product runs here");
+            return;
+        }
+        let mut seed = 0x2545_F491_4F6C_DD1Du64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            match seed % 11 {
+                0 => 0.0,
+                1 => 1e-310 * u,
+                _ => (if seed & 1 == 0 { 1.0 } else { -1.0 }) * 10f64.powf(-5.0 + 18.0 * u),
+            }
+        };
+        for _ in 0..2000 {
+            let m = Mat::from_fn(|_, _| next());
+            let x = Vec9::from_fn(|_, _| next());
+            // SAFETY: AVX is present, checked above.
+            let avx = unsafe { mat_vec_avx(&m, &x) };
+            let base = mat_vec_baseline(&m, &x);
+            for i in 0..N {
+                assert_eq!(avx[i].to_bits(), base[i].to_bits(), "row {i}: {} against {}", avx[i], base[i]);
+            }
+        }
+    }
 }

@@ -122,8 +122,12 @@ fn mat_vec_baseline(m: &Mat, x: &Vec9) -> Vec9 {
     mat_vec_in_order(m, x)
 }
 
+/// [`mat_vec`] inlined, without AVX: for a product whose result a chain of
+/// dependent operations takes up at once (the series of a varying step).
+/// There the AVX call cost 3–9 ns more than it saved: its result is stored
+/// four lanes wide and read back one value at a time.
 #[inline(always)]
-fn mat_vec_in_order(m: &Mat, x: &Vec9) -> Vec9 {
+pub(crate) fn mat_vec_in_order(m: &Mat, x: &Vec9) -> Vec9 {
     let a = m.as_slice();
     let mut y = [0.0; N];
     for (j, col) in a.chunks_exact(N).enumerate() {

@@ -26,7 +26,7 @@
 
 use crate::discretise::Discretisation;
 use crate::hermite_series::HermiteSeries;
-use crate::model::{fits_pattern, flow, mat_vec, LinearModel, Vec9, N};
+use crate::model::{fits_pattern, flow, mat_vec, mat_vec_in_order, LinearModel, Vec9, N};
 use nalgebra::SVector;
 use std::sync::{Arc, OnceLock};
 
@@ -144,7 +144,7 @@ impl Split<'_> {
         if self.sparse {
             flow(&m.a, y)
         } else {
-            mat_vec(&m.a, y)
+            mat_vec_in_order(&m.a, y)
         }
     }
 
@@ -195,7 +195,7 @@ impl Varying {
         let e = s.d;
         // Without an extra force (every specimen but an external one) its
         // terms are left out: adding zeros would change nothing but the cost.
-        let mut x1 = mat_vec(&e.phi, x) + e.g_v * v;
+        let mut x1 = mat_vec_in_order(&e.phi, x) + e.g_v * v;
         if f != 0.0 {
             x1.axpy(f, &e.g_f, 1.0);
         }

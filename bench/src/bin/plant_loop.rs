@@ -11,7 +11,9 @@
 //! (default 40), passes (default 1) and `random` for steps drawn from [0.1, 0.2] ms
 //! (a variable-step master). The valve commands are those of a
 //! recorded closed loop ([`bench::record`], DOB on), so every step sees what
-//! it sees in a real run. Prints the wall time per step of the fastest pass.
+//! it sees in a real run. Prints the wall time per step of the fastest pass
+//! and the plant's outputs at the end, to the last bit: two builds that print
+//! the same ones stepped alike.
 
 use bench::{plant, record, Specimen, H};
 use std::time::{Duration, Instant};
@@ -47,9 +49,15 @@ fn main() -> Result<(), String> {
         check = std::hint::black_box(steps(&mut p, &rec.commands[..n], hs.as_deref()));
         best = best.min(began.elapsed());
     }
+    let o = p.outputs(0.0);
     println!(
-        "{n} steps, {:.1} ns per step (fastest of {passes} passes; check {check:e})",
-        best.as_nanos() as f64 / n as f64
+        "{n} steps, {:.1} ns per step (fastest of {passes} passes; check {check:e}; at the end table acceleration \
+         {:e} m/s2, piston displacement {:e} m, cylinder pressure {:e} Pa, specimen force {:e} N)",
+        best.as_nanos() as f64 / n as f64,
+        o.table_acceleration,
+        o.piston_displacement,
+        o.cylinder_pressure,
+        o.specimen_force
     );
     Ok(())
 }
